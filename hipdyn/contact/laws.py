@@ -1,0 +1,236 @@
+"""Contact laws: Hertz conformal stiffness, hysteresis damping, friction.
+
+Contract shared by every law
+----------------------------
+* A law is a small frozen class built from the case (``from_case``), with a
+  ``name`` (the CASE.toml spelling) and an integer ``code`` that selects the
+  same law inside the compiled kernels of this module.
+* Its Python methods evaluate the law on arrays by calling those kernels, so
+  what the tests check is exactly what the hot loop runs.
+* SI units throughout: m, m/s, N, Pa.
+
+Normal force (Lankarani & Nikravesh 1990; Flores et al. 2011; Hunt & Crossley
+1975)::
+
+    F_N = K δ^1.5 [1 + χ δ̇ / δ̇⁻],   F_N >= 0
+
+with δ̇⁻ the impact velocity of the current contact event (floored) and χ
+depending on the restitution coefficient cₑ and the law.
+
+Friction: ``F_T = −µ_eff(|v_T|) F_N v_T / |v_T|`` where ``µ_eff`` includes the
+regularisation near zero slip.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from hipdyn.params import Case
+
+
+@numba.njit(cache=True)
+def normal_force(k, chi, delta, delta_dot, v_impact):
+    """Hertz force with hysteresis damping, clipped at zero [N]."""
+    if delta <= 0.0:
+        return 0.0
+    f = k * delta * math.sqrt(delta) * (1.0 + chi * delta_dot / v_impact)
+    return f if f > 0.0 else 0.0
+
+
+FRICTION_NONE, FRICTION_STRIBECK, FRICTION_AMBROSIO, FRICTION_THRELFALL = 0, 1, 2, 3
+
+
+@numba.njit(cache=True)
+def friction_coefficient(code, mu_s, mu_k, v_s, p, v_eps, v0, v1, v_threlfall, v):
+    """Effective friction coefficient at slip speed ``v`` >= 0 [m/s]."""
+    if code == FRICTION_STRIBECK:
+        mu = mu_k + (mu_s - mu_k) * math.exp(-((v / v_s) ** p))
+        return mu * math.tanh(v / v_eps)
+    if code == FRICTION_AMBROSIO:
+        if v <= v0:
+            return 0.0
+        if v >= v1:
+            return mu_k
+        s = (v - v0) / (v1 - v0)
+        return mu_k * s * s * (3.0 - 2.0 * s)
+    if code == FRICTION_THRELFALL:
+        return mu_k * (1.0 - math.exp(-3.0 * v / v_threlfall))
+    return 0.0
+
+
+_friction_vec = np.vectorize(friction_coefficient, otypes=[float])
+
+
+@dataclass(frozen=True)
+class HertzContact:
+    """Hertz theory of a sphere inside a conforming spherical cup.
+
+    Attributes
+    ----------
+    effective_modulus_Pa : float
+        ``E*``, with ``1/E* = (1−ν₁²)/E₁ + (1−ν₂²)/E₂``.
+    effective_radius_m : float
+        ``R* = R_head R_cup / (R_cup − R_head)``.
+    """
+
+    effective_modulus_Pa: float
+    effective_radius_m: float
+
+    @classmethod
+    def from_case(cls, case: Case) -> HertzContact:
+        g, m = case.geometry, case.material
+        inv_e = ((1 - m.head_poisson_ratio**2) / m.head_youngs_modulus_Pa
+                 + (1 - m.cup_poisson_ratio**2) / m.cup_youngs_modulus_Pa)
+        r_star = g.head_radius_m * g.cup_radius_m / g.radial_clearance_m
+        return cls(1.0 / inv_e, r_star)
+
+    @property
+    def stiffness(self) -> float:
+        """``K = (4/3) E* √R*`` [N/m^1.5]."""
+        return 4.0 / 3.0 * self.effective_modulus_Pa * math.sqrt(self.effective_radius_m)
+
+    def force(self, penetration_m):
+        """Elastic force ``K δ^1.5`` [N] (zero when separated)."""
+        d = np.maximum(np.asarray(penetration_m, dtype=float), 0.0)
+        return self.stiffness * d**1.5
+
+    def penetration(self, force_N):
+        """Static penetration ``(F/K)^(2/3)`` [m]."""
+        return (np.asarray(force_N, dtype=float) / self.stiffness) ** (2.0 / 3.0)
+
+    def contact_radius(self, force_N):
+        """Patch radius ``a = (3 F R* / (4 E*))^(1/3)`` [m]."""
+        f = np.asarray(force_N, dtype=float)
+        return (3.0 * f * self.effective_radius_m / (4.0 * self.effective_modulus_Pa)) ** (1 / 3)
+
+    def peak_pressure(self, force_N):
+        """``p0 = 3F / (2π a²)`` [Pa]."""
+        f = np.asarray(force_N, dtype=float)
+        return 3.0 * f / (2.0 * np.pi * self.contact_radius(f) ** 2)
+
+    def pressure(self, force_N, rho_m):
+        """Hertz ellipsoid ``p0 √(1 − ρ²/a²)`` at distance ρ from the centre [Pa]."""
+        a = self.contact_radius(force_N)
+        s = np.clip(1.0 - (np.asarray(rho_m) / a) ** 2, 0.0, None)
+        return self.peak_pressure(force_N) * np.sqrt(s)
+
+
+@dataclass(frozen=True)
+class DampingLaw:
+    """Hysteresis damping ``F = K δ^1.5 (1 + χ δ̇/δ̇⁻)``; subclasses give χ(cₑ)."""
+
+    restitution: float
+    name = "none"
+
+    def chi(self) -> float:
+        return 0.0
+
+    def force(self, stiffness, delta, delta_dot, impact_velocity):
+        """Normal force [N] for arrays of δ, δ̇ (compiled kernel, vectorised)."""
+        f = np.vectorize(normal_force, otypes=[float])
+        return f(stiffness, self.chi(), delta, delta_dot, impact_velocity)
+
+
+@dataclass(frozen=True)
+class LankaraniNikravesh(DampingLaw):
+    """χ = 3(1 − cₑ²)/4 (Lankarani & Nikravesh 1990); hipdyn's default."""
+
+    name = "lankarani-nikravesh"
+
+    def chi(self) -> float:
+        return 3.0 * (1.0 - self.restitution**2) / 4.0
+
+
+@dataclass(frozen=True)
+class Flores(DampingLaw):
+    """χ = 8(1 − cₑ)/(5 cₑ) (Flores et al. 2011)."""
+
+    name = "flores"
+
+    def chi(self) -> float:
+        return 8.0 * (1.0 - self.restitution) / (5.0 * self.restitution)
+
+
+@dataclass(frozen=True)
+class HuntCrossley(DampingLaw):
+    """χ = 3(1 − cₑ)/2 (Hunt & Crossley 1975)."""
+
+    name = "hunt-crossley"
+
+    def chi(self) -> float:
+        return 3.0 * (1.0 - self.restitution) / 2.0
+
+
+DAMPING = {cls.name: cls for cls in (LankaraniNikravesh, Flores, HuntCrossley, DampingLaw)}
+
+
+def damping_from_case(case: Case) -> DampingLaw:
+    return DAMPING[case.contact.damping](case.contact.restitution_coefficient)
+
+
+@dataclass(frozen=True)
+class FrictionLaw:
+    """Friction law: effective coefficient µ_eff(|v_T|).  Subclasses set ``code``."""
+
+    mu_s: float
+    mu_k: float
+    v_s: float
+    exponent: float
+    v_eps: float
+    v0: float
+    v1: float
+    v_threlfall: float
+    name = "none"
+    code = FRICTION_NONE
+
+    @classmethod
+    def from_case(cls, case: Case) -> FrictionLaw:
+        f = case.friction
+        law = FRICTION_LAWS[f.law]
+        return law(f.static_coefficient, f.kinetic_coefficient, f.stribeck_velocity_m_per_s,
+                   f.stribeck_exponent, f.regularisation_velocity_m_per_s,
+                   f.ambrosio_v0_m_per_s, f.ambrosio_v1_m_per_s, f.threlfall_v0_m_per_s)
+
+    def kernel_params(self) -> tuple[float, ...]:
+        """Arguments of :func:`friction_coefficient` after the code, before v."""
+        return (self.mu_s, self.mu_k, self.v_s, self.exponent, self.v_eps, self.v0, self.v1,
+                self.v_threlfall)
+
+    def coefficient(self, slip_speed):
+        """µ_eff at slip speeds [m/s] (array in, array out)."""
+        return _friction_vec(self.code, *self.kernel_params(), np.asarray(slip_speed, float))
+
+
+@dataclass(frozen=True)
+class Stribeck(FrictionLaw):
+    """Velocity weakening: ``µ = µk + (µs − µk) exp(−(v/v_s)^p)``, times ``tanh(v/v_ε)``.
+
+    The negative slope between µs and µk is what drives stick-slip
+    micro-vibration (founding paper's friction case).
+    """
+
+    name = "stribeck"
+    code = FRICTION_STRIBECK
+
+
+@dataclass(frozen=True)
+class Ambrosio(FrictionLaw):
+    """Ambrósio's modified Coulomb: µk times a C¹ ramp from 0 at v0 to 1 at v1."""
+
+    name = "ambrosio"
+    code = FRICTION_AMBROSIO
+
+
+@dataclass(frozen=True)
+class Threlfall(FrictionLaw):
+    """Threlfall: ``µk (1 − exp(−3 v / v0))``."""
+
+    name = "threlfall"
+    code = FRICTION_THRELFALL
+
+
+FRICTION_LAWS = {cls.name: cls for cls in (Stribeck, Ambrosio, Threlfall, FrictionLaw)}

@@ -1,0 +1,53 @@
+"""One exception hierarchy for hipdyn.
+
+Every error a user can provoke derives from :class:`HipdynError`; the command line
+prints its message on one line and exits with code 2.  Messages say what was
+wrong, where (file, line, column, key) and what to do about it.
+"""
+
+from __future__ import annotations
+
+
+class HipdynError(Exception):
+    """Base class of every error hipdyn raises on purpose."""
+
+    exit_code = 2
+
+
+class CaseError(HipdynError):
+    """An invalid case parameter: unknown key, wrong unit, impossible value."""
+
+
+class GaitError(HipdynError):
+    """Gait input that cannot be read or makes no sense (file, line, column)."""
+
+
+class ModelError(HipdynError):
+    """The URDF model or its frames are missing or inconsistent."""
+
+
+class IntegrationError(HipdynError):
+    """The integrator could not proceed (step-size underflow, step budget, NaN).
+
+    Parameters
+    ----------
+    message : str
+        What happened, with the likely cause and remedy.
+    t : float
+        Simulation time [s] at which integration stopped.
+    state : numpy.ndarray or None
+        State vector at that time.
+    """
+
+    def __init__(self, message: str, t: float = float("nan"), state=None):
+        super().__init__(message)
+        self.t = t
+        self.state = state
+
+
+class NonPhysicalStateError(IntegrationError):
+    """The simulated state left the physical range (penetration, NaN)."""
+
+
+class ResultsError(HipdynError):
+    """A result directory is missing, incomplete or unreadable."""

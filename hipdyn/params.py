@@ -1,0 +1,374 @@
+"""The case: every parameter of a simulation, SI inside, units in the key names.
+
+A case is a :class:`Case` made of small frozen sections.  Each field's name
+ends in its SI unit (``head_radius_m``, ``youngs_modulus_Pa``); in CASE.toml the
+same quantity may also be given in a common engineering unit by changing the
+suffix (``radial_clearance_um = 50``, ``youngs_modulus_GPa = 375``) and is
+converted on reading.  Unknown keys are rejected with the closest known key.
+
+Material couples are named parameter sets with citations
+(:data:`COUPLES`); ``material.couple = "..."`` fills the material section.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from hipdyn.errors import CaseError
+
+# Unit suffixes accepted in CASE.toml: suffix -> (SI suffix, factor to SI).
+UNIT_ALIASES: dict[str, tuple[str, float]] = {
+    "mm": ("m", 1e-3),
+    "um": ("m", 1e-6),
+    "nm": ("m", 1e-9),
+    "cm": ("m", 1e-2),
+    "MPa": ("Pa", 1e6),
+    "GPa": ("Pa", 1e9),
+    "g": ("kg", 1e-3),
+    "ms": ("s", 1e-3),
+    "mm_per_s": ("m_per_s", 1e-3),
+    "um_per_s": ("m_per_s", 1e-6),
+    "mm3_per_N_m": ("m2_per_N", 1e-9),
+}
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Head and cup geometry.
+
+    The cup frame is the pelvis frame (x anterior, y superior, z lateral for a
+    right hip); the cup axis points from the cup centre to its pole.
+    """
+
+    head_radius_m: float = 0.014
+    radial_clearance_m: float = 50e-6
+    cup_inclination_deg: float = 45.0
+    cup_anteversion_deg: float = 15.0
+    cup_half_angle_deg: float = 90.0
+
+    @property
+    def cup_radius_m(self) -> float:
+        return self.head_radius_m + self.radial_clearance_m
+
+
+@dataclass(frozen=True)
+class Material:
+    """Elastic constants of head and cup and the Archard wear factor."""
+
+    couple: str = "coc-alumina"
+    head_youngs_modulus_Pa: float = 375e9
+    head_poisson_ratio: float = 0.3
+    cup_youngs_modulus_Pa: float = 375e9
+    cup_poisson_ratio: float = 0.3
+    wear_factor_m2_per_N: float = 2e-18
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Normal contact law: Hertz stiffness with hysteresis damping.
+
+    The head starts at rest ``initial_gap_m`` short of the cup wall along the
+    initial load; the gentle first impact (``sqrt(2 F0 gap / m)``, ~0.012 m/s
+    for 300 N, 0.45 kg and 0.1 µm) is the contact event whose impact velocity the
+    hysteresis damping refers to for as long as the contact persists.
+    """
+
+    damping: str = "lankarani-nikravesh"
+    restitution_coefficient: float = 0.9
+    impact_velocity_floor_m_per_s: float = 1e-4
+    initial_gap_m: float = 1e-7
+
+
+@dataclass(frozen=True)
+class Friction:
+    """Tangential contact law and its parameters."""
+
+    law: str = "stribeck"
+    static_coefficient: float = 0.1
+    kinetic_coefficient: float = 0.065
+    stribeck_velocity_m_per_s: float = 0.01
+    stribeck_exponent: float = 2.0
+    regularisation_velocity_m_per_s: float = 1e-3
+    ambrosio_v0_m_per_s: float = 1e-4
+    ambrosio_v1_m_per_s: float = 1e-3
+    threlfall_v0_m_per_s: float = 1e-3
+
+
+@dataclass(frozen=True)
+class Body:
+    """Moving body (femoral component) inertia and gravity.
+
+    Defaults: head + stem of a cemented femoral component, 0.45 kg with its
+    centre of mass 50 mm distal of the head centre (assumption within the
+    0.3–0.5 kg range of PHYSICS.md §1; the URDF carries the same values).
+    """
+
+    mass_kg: float = 0.45
+    gravity_m_per_s2: tuple[float, float, float] = (0.0, -9.81, 0.0)
+
+
+@dataclass(frozen=True)
+class GaitInput:
+    """Which gait drives the case."""
+
+    name: str = "iso14242-1"
+    period_s: float = 1.0
+    file: str = ""
+
+
+@dataclass(frozen=True)
+class Integrator:
+    """RKF45 tolerances and output sampling."""
+
+    atol_position_m: float = 1e-10
+    atol_velocity_m_per_s: float = 1e-5
+    rtol: float = 1e-6
+    max_step_s: float = 1e-3
+    output_interval_s: float = 1e-3
+
+
+@dataclass(frozen=True)
+class Run:
+    """What to run: number of cycles of dynamics and the mode."""
+
+    cycles: int = 1
+    mode: str = "dynamic"
+    path: str = "reduced"
+
+
+SECTIONS: dict[str, type] = {
+    "geometry": Geometry,
+    "material": Material,
+    "contact": Contact,
+    "friction": Friction,
+    "body": Body,
+    "gait": GaitInput,
+    "integrator": Integrator,
+    "run": Run,
+}
+
+DAMPING_LAWS = ("lankarani-nikravesh", "flores", "hunt-crossley", "none")
+FRICTION_LAWS = ("stribeck", "ambrosio", "threlfall", "none")
+RUN_MODES = ("dynamic", "quasistatic")
+RUN_PATHS = ("reduced", "kkt")
+
+
+@dataclass(frozen=True)
+class Case:
+    """All inputs of one simulation (SI units)."""
+
+    geometry: Geometry = field(default_factory=Geometry)
+    material: Material = field(default_factory=Material)
+    contact: Contact = field(default_factory=Contact)
+    friction: Friction = field(default_factory=Friction)
+    body: Body = field(default_factory=Body)
+    gait: GaitInput = field(default_factory=GaitInput)
+    integrator: Integrator = field(default_factory=Integrator)
+    run: Run = field(default_factory=Run)
+
+    def replace(self, **changes: dict[str, Any]) -> Case:
+        """Copy with some fields changed: ``case.replace(friction={"law": "none"})``."""
+        new = {}
+        for section, values in changes.items():
+            if section not in SECTIONS:
+                raise CaseError(_unknown("section", section, SECTIONS, "the case"))
+            new[section] = _build_section(section, values, getattr(self, section), "override")
+        return validate(dataclasses.replace(self, **new))
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        out = {}
+        for name in SECTIONS:
+            sec = dataclasses.asdict(getattr(self, name))
+            out[name] = {k: list(v) if isinstance(v, tuple) else v for k, v in sec.items()}
+        return out
+
+    def to_toml(self) -> str:
+        """TOML text with every resolved parameter (SI keys)."""
+        lines = ["# hipdyn case: every parameter, SI units in the key names", ""]
+        for name, values in self.to_dict().items():
+            lines.append(f"[{name}]")
+            for key, value in values.items():
+                lines.append(f"{key} = {_toml_value(value)}")
+            lines.append("")
+        return "\n".join(lines)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, float):
+        return repr(value)
+    return str(value)
+
+
+def _unknown(kind: str, key: str, known, where: str) -> str:
+    close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.5)
+    hint = f"did you mean '{close[0]}'?" if close else "known: " + ", ".join(sorted(known))
+    return f"{where}: unknown {kind} '{key}'; {hint}"
+
+
+def _resolve_key(key: str, names: set[str]) -> tuple[str, float]:
+    """Map a user key (maybe in another unit) to the SI field name and factor."""
+    if key in names:
+        return key, 1.0
+    for alias, (si, factor) in sorted(UNIT_ALIASES.items(), key=lambda kv: -len(kv[0])):
+        suffix = "_" + alias
+        if key.endswith(suffix):
+            candidate = key[: -len(suffix)] + "_" + si
+            if candidate in names:
+                return candidate, factor
+    raise KeyError(key)
+
+
+def _build_section(name: str, values: dict[str, Any], base, where: str):
+    cls = SECTIONS[name]
+    if not isinstance(values, dict):
+        raise CaseError(f"{where}: [{name}] must be a table of key = value pairs")
+    names = {f.name for f in fields(cls)}
+    types = {f.name: f.type for f in fields(cls)}
+    kwargs = {}
+    for key, value in values.items():
+        try:
+            field_name, factor = _resolve_key(key, names)
+        except KeyError:
+            raise CaseError(_unknown(f"key in [{name}]", key, names, where)) from None
+        kwargs[field_name] = _coerce(value, factor, types[field_name], f"{where}: {name}.{key}")
+    if name == "material" and "couple" in kwargs:
+        from hipdyn.couples import couple_material
+
+        overrides = {k: v for k, v in kwargs.items() if k != "couple"}
+        return dataclasses.replace(couple_material(kwargs["couple"], where), **overrides)
+    return dataclasses.replace(base, **kwargs)
+
+
+def _coerce(value: Any, factor: float, typ: str, where: str):
+    if typ == "str":
+        if not isinstance(value, str):
+            raise CaseError(f"{where}: expected a text value in quotes, got {value!r}")
+        return value
+    if typ == "int":
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise CaseError(f"{where}: expected a whole number, got {value!r}")
+        return value
+    if typ.startswith("tuple"):
+        if not isinstance(value, (list, tuple)) or len(value) != 3:
+            raise CaseError(f"{where}: expected a list of three numbers, got {value!r}")
+        return tuple(_coerce(v, factor, "float", where) for v in value)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise CaseError(f"{where}: expected a number, got {value!r}")
+    out = float(value) * factor
+    if not math.isfinite(out):
+        raise CaseError(f"{where}: expected a finite number, got {value!r}")
+    return out
+
+
+def case_from_dict(data: dict[str, Any], where: str = "case") -> Case:
+    """Build and validate a :class:`Case` from nested dictionaries."""
+    case = Case()
+    new = {}
+    for section, values in data.items():
+        if section not in SECTIONS:
+            raise CaseError(_unknown("section", section, SECTIONS, where))
+        new[section] = _build_section(section, values, getattr(case, section), where)
+    return validate(dataclasses.replace(case, **new))
+
+
+def load_case(path: str | Path) -> Case:
+    """Read CASE.toml.
+
+    Raises
+    ------
+    CaseError
+        Unreadable file, TOML syntax error (with its line and column), unknown
+        key, wrong type or impossible value.
+    """
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise CaseError(f"{path}: no such case file; give the path of a CASE.toml") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"{path}: cannot read the case file as UTF-8 text ({exc})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseError(f"{path}: not valid TOML: {exc}; fix that line and run again") from None
+    return case_from_dict(data, str(path))
+
+
+def _require(cond: bool, msg: str) -> None:
+    if not cond:
+        raise CaseError(msg)
+
+
+def validate(case: Case) -> Case:
+    """Check that a case is physically possible; return it unchanged.
+
+    Raises
+    ------
+    CaseError
+        Naming the parameter, its value and the admissible range.
+    """
+    g, m, c, f, b, i = (case.geometry, case.material, case.contact, case.friction,
+                        case.body, case.integrator)
+    _require(g.head_radius_m > 0, f"geometry.head_radius_m = {g.head_radius_m}: must be > 0")
+    _require(g.head_radius_m < 0.1,
+             f"geometry.head_radius_m = {g.head_radius_m} m: heads are 0.011–0.03 m; "
+             "did you give millimetres? use head_radius_mm")
+    _require(g.radial_clearance_m > 0,
+             f"geometry.radial_clearance_m = {g.radial_clearance_m}: must be > 0 "
+             "(the cup must be larger than the head)")
+    _require(g.radial_clearance_m < 0.1 * g.head_radius_m,
+             f"geometry.radial_clearance_m = {g.radial_clearance_m} m is larger than 10 % of the "
+             "head radius; clearances are 1e-5–5e-4 m (did you mean radial_clearance_um?)")
+    _require(0 < g.cup_half_angle_deg <= 120,
+             f"geometry.cup_half_angle_deg = {g.cup_half_angle_deg}: must be in (0, 120]")
+    for side in ("head", "cup"):
+        e = getattr(m, f"{side}_youngs_modulus_Pa")
+        nu = getattr(m, f"{side}_poisson_ratio")
+        _require(1e8 <= e <= 2e12,
+                 f"material.{side}_youngs_modulus_Pa = {e:g}: expected 1e8–2e12 Pa "
+                 "(use youngs_modulus_GPa for gigapascals)")
+        _require(0 <= nu < 0.5, f"material.{side}_poisson_ratio = {nu}: must be in [0, 0.5)")
+    _require(0 <= m.wear_factor_m2_per_N < 1e-12,
+             f"material.wear_factor_m2_per_N = {m.wear_factor_m2_per_N:g}: must be >= 0 and is "
+             "1e-19–1e-14 m²/N for hip couples (use wear_factor_mm3_per_N_m for mm³/(N·m))")
+    _require(c.damping in DAMPING_LAWS, _unknown("damping law", c.damping, DAMPING_LAWS,
+                                                  "contact.damping"))
+    _require(0 < c.restitution_coefficient <= 1,
+             f"contact.restitution_coefficient = {c.restitution_coefficient}: must be in (0, 1]")
+    _require(c.impact_velocity_floor_m_per_s > 0,
+             "contact.impact_velocity_floor_m_per_s must be > 0")
+    _require(0 <= c.initial_gap_m < g.radial_clearance_m,
+             f"contact.initial_gap_m = {c.initial_gap_m}: must be in [0, radial clearance)")
+    _require(f.law in FRICTION_LAWS, _unknown("friction law", f.law, FRICTION_LAWS,
+                                              "friction.law"))
+    _require(0 <= f.kinetic_coefficient <= f.static_coefficient <= 2,
+             f"friction: need 0 <= kinetic ({f.kinetic_coefficient}) <= static "
+             f"({f.static_coefficient}) <= 2")
+    for name in ("stribeck_velocity_m_per_s", "regularisation_velocity_m_per_s",
+                 "ambrosio_v0_m_per_s", "threlfall_v0_m_per_s"):
+        _require(getattr(f, name) > 0, f"friction.{name} must be > 0")
+    _require(f.ambrosio_v1_m_per_s > f.ambrosio_v0_m_per_s,
+             "friction.ambrosio_v1_m_per_s must exceed ambrosio_v0_m_per_s")
+    _require(f.stribeck_exponent > 0, "friction.stribeck_exponent must be > 0")
+    _require(0.01 <= b.mass_kg <= 50, f"body.mass_kg = {b.mass_kg}: expected 0.01–50 kg")
+    _require(case.gait.period_s > 0, "gait.period_s must be > 0")
+    _require(i.atol_position_m > 0 and i.atol_velocity_m_per_s > 0 and 0 < i.rtol < 1,
+             "integrator tolerances must be > 0 (and rtol < 1)")
+    _require(0 < i.output_interval_s <= 0.1 and i.max_step_s > 0,
+             "integrator.output_interval_s must be in (0, 0.1] s and max_step_s > 0")
+    _require(case.run.cycles >= 1, f"run.cycles = {case.run.cycles}: must be >= 1")
+    _require(case.run.mode in RUN_MODES, _unknown("mode", case.run.mode, RUN_MODES, "run.mode"))
+    _require(case.run.path in RUN_PATHS, _unknown("path", case.run.path, RUN_PATHS, "run.path"))
+    return case

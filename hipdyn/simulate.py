@@ -1,0 +1,297 @@
+"""The runner: case + gait in, per-cycle dynamics results out.
+
+It owns the integration loop over gait cycles; it knows nothing of files
+(:mod:`hipdyn.results` writes them) and nothing of contact formulas
+(:mod:`hipdyn.dynamics`, :mod:`hipdyn.contact.laws`).
+
+Two equivalent paths (PHYSICS.md §1):
+
+* ``reduced`` (default): three translational ODEs, compiled RHS and compiled
+  RKF45 loop (:data:`hipdyn.integrate.integrate_compiled`).
+* ``kkt``: the full 6-DOF Pinocchio model with driving constraints and
+  Baumgarte stabilisation, solved as a KKT system per RHS evaluation, in
+  Python — the reference the reduced path is tested against.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from hipdyn.contact.laws import FrictionLaw, HertzContact, damping_from_case
+from hipdyn.dynamics import contact, gait_channels, head_observer, head_rhs
+from hipdyn.errors import NonPhysicalStateError
+from hipdyn.gait.cycle import GaitCycle
+from hipdyn.integrate import RKF45, STATUS_OBSERVER, check_status, integrate, integrate_compiled
+from hipdyn.layout import (
+    A_EVENTS, A_IMPULSE, A_MAX_PEN, A_MAX_SLIP, A_PEAK_FN, A_PEAK_FT, A_SIZE, A_SLIDE,
+    M_SIZE, N_COLUMNS, OBS_PENETRATION, P_AV0, P_AV1, P_CHI, P_CLEAR, P_COM, P_DTGRID,
+    P_ESTAR, P_FFRAME, P_FRIC, P_GRAV, P_K, P_MASS, P_MAX_PEN, P_MUK, P_MUS, P_PERIOD,
+    P_PEXP, P_PRESSURE_MODE, P_RHEAD, P_RSTAR, P_SIZE, P_TV0, P_VEPS, P_VFLOOR, P_VS,
+    P_WEAR_K, P_WEAR_ON, P_WORN, TIMESERIES_COLUMNS, new_scratch,
+)
+from hipdyn.model import HipModel
+from hipdyn.params import Case
+from hipdyn.wear.surface import WornSurface, empty_wear_tuple
+
+#: penetration beyond this fraction of the radial clearance is non-physical
+MAX_PENETRATION_FRACTION = 0.5
+#: first trial step [s]
+INITIAL_STEP_S = 1e-6
+
+_HINT = ("Likely causes: tolerances too tight for the contact stiffness (raise "
+         "integrator.atol_position_m / rtol), a load too large for the clearance, or a friction "
+         "regularisation velocity so small that the friction force is stiff (raise "
+         "friction.regularisation_velocity_m_per_s).")
+
+
+@dataclass
+class CycleResult:
+    """What one simulated gait cycle produced.
+
+    Attributes
+    ----------
+    rows : (n_out, N_COLUMNS) time series at the output times
+    stats : dict of per-cycle scalars (SI)
+    counters : dict rhs_evaluations, steps_accepted, steps_rejected
+    wall_time_s : simulation wall time of this cycle
+    head_dh_m, cup_dh_m : wear depth added during the cycle (or None)
+    """
+
+    rows: np.ndarray
+    stats: dict
+    counters: dict
+    wall_time_s: float
+    head_dh_m: np.ndarray | None = None
+    cup_dh_m: np.ndarray | None = None
+
+
+def parameter_vector(case: Case, model: HipModel, gait: GaitCycle, worn: bool,
+                     wear_on: bool, pressure_mode: int = 0) -> np.ndarray:
+    """Fill the compiled kernels' parameter array from the case."""
+    hertz = HertzContact.from_case(case)
+    friction = FrictionLaw.from_case(case)
+    _, dt = gait.spline_table()
+    p = np.zeros(P_SIZE)
+    p[P_MASS] = model.mass_kg
+    p[P_COM:P_COM + 3] = model.com_femur_m
+    p[P_GRAV:P_GRAV + 3] = model.gravity_m_per_s2
+    p[P_RHEAD] = case.geometry.head_radius_m
+    p[P_CLEAR] = case.geometry.radial_clearance_m
+    p[P_K] = hertz.stiffness
+    p[P_CHI] = damping_from_case(case).chi()
+    p[P_VFLOOR] = case.contact.impact_velocity_floor_m_per_s
+    p[P_FRIC] = friction.code
+    (p[P_MUS], p[P_MUK], p[P_VS], p[P_PEXP], p[P_VEPS], p[P_AV0], p[P_AV1],
+     p[P_TV0]) = friction.kernel_params()
+    p[P_PERIOD] = gait.period_s
+    p[P_DTGRID] = dt
+    p[P_FFRAME] = 1.0 if gait.force_frame == "femur" else 0.0
+    p[P_ESTAR] = hertz.effective_modulus_Pa
+    p[P_RSTAR] = hertz.effective_radius_m
+    p[P_WORN] = 1.0 if worn else 0.0
+    p[P_WEAR_ON] = 1.0 if wear_on else 0.0
+    p[P_WEAR_K] = case.material.wear_factor_m2_per_N
+    p[P_PRESSURE_MODE] = pressure_mode
+    p[P_MAX_PEN] = MAX_PENETRATION_FRACTION * case.geometry.radial_clearance_m
+    return p
+
+
+class Simulation:
+    """Dynamics of the head in the cup over successive gait cycles.
+
+    Parameters
+    ----------
+    case : Case
+    gait : GaitCycle
+    head, cup : WornSurface, optional
+        Surfaces whose wear depth enters the contact and, with
+        ``accumulate_wear``, receives the Archard increments.
+    accumulate_wear : bool
+        Collect per-node Archard depth during each cycle.
+    pressure_mode : int
+        0 Hertz ellipsoid, 1 mean, 2 peak pressure (wear only).
+    cell_level : int
+        Icosphere level of the node cells used to find the patch.
+    """
+
+    def __init__(self, case: Case, gait: GaitCycle, head: WornSurface | None = None,
+                 cup: WornSurface | None = None, accumulate_wear: bool = False,
+                 pressure_mode: int = 0, cell_level: int = 3):
+        self.case = case
+        self.gait = gait
+        self.model = HipModel(mass_kg=case.body.mass_kg,
+                              gravity_m_per_s2=case.body.gravity_m_per_s2)
+        self.head, self.cup = head, cup
+        worn = bool(head is not None and (np.any(head.depth_m) or np.any(cup.depth_m)))
+        self.wear_on = bool(accumulate_wear and head is not None)
+        self.P = parameter_vector(case, self.model, gait, worn, self.wear_on, pressure_mode)
+        self.coef, _ = gait.spline_table()
+        if head is not None:
+            grid_cup, grid_head = cup.derived()["grid"], head.derived()["grid"]
+        else:
+            grid_cup = grid_head = np.zeros((2, 2))
+        if self.wear_on:
+            self.wear = head.kernel_arrays(cell_level) + cup.kernel_arrays(cell_level)
+        else:
+            self.wear = empty_wear_tuple()
+        self.mem = np.zeros(M_SIZE)
+        self.acc = np.zeros(A_SIZE)
+        self.scratch = new_scratch()
+        self.grids = (grid_cup, grid_head)
+        self.t = 0.0
+        self.y = self.initial_state()
+        self.h = INITIAL_STEP_S
+        i = case.integrator
+        self.atol = np.array([i.atol_position_m] * 3 + [i.atol_velocity_m_per_s] * 3)
+        self.cycles_done = 0
+
+    def initial_state(self) -> np.ndarray:
+        """At rest, ``initial_gap_m`` short of the wall along the initial load.
+
+        The gentle first impact sets the impact velocity of the contact event
+        that the hysteresis damping refers to (PHYSICS.md §3).
+        """
+        f0 = self.gait.force_in_pelvis(0.0)
+        y = np.zeros(6)
+        norm = float(np.linalg.norm(f0))
+        if norm > 0:
+            reach = self.case.geometry.radial_clearance_m - self.case.contact.initial_gap_m
+            y[:3] = -f0 / norm * reach
+        return y
+
+    def context(self, rows: np.ndarray) -> tuple:
+        return (self.P, self.coef, self.grids[0], self.grids[1], self.mem, self.acc, rows,
+                self.wear, self.scratch)
+
+    def output_times(self) -> np.ndarray:
+        period = self.gait.period_s
+        n = max(1, int(round(period / self.case.integrator.output_interval_s)))
+        return self.t + period * np.arange(1, n + 1) / n
+
+    def run_cycle(self) -> CycleResult:
+        """Integrate one gait period from the current state."""
+        t_out = self.output_times()
+        rows = np.zeros((t_out.size, N_COLUMNS))
+        self.acc[:] = 0.0
+        for k in (1, 8):
+            self.wear[k][:] = 0.0
+        counters = np.zeros(3, dtype=np.int64)
+        ctx = self.context(rows)
+        i = self.case.integrator
+        start = time.perf_counter()
+        status, t, h = integrate_compiled(
+            head_rhs, head_observer, ctx, self.t, self.y, t_out, RKF45.a, RKF45.b,
+            RKF45.error_weights, RKF45.c, RKF45.error_exponent, self.atol, i.rtol, self.h,
+            i.max_step_s, 1e-14, 200_000_000, counters)
+        wall = time.perf_counter() - start
+        self._check(status, t, h)
+        self.t, self.h = t, h
+        self.cycles_done += 1
+        return self._result(rows, counters, wall)
+
+    def _check(self, status: int, t: float, h: float) -> None:
+        phase = (t % self.gait.period_s) / self.gait.period_s * 100
+        if status == STATUS_OBSERVER + OBS_PENETRATION:
+            raise NonPhysicalStateError(
+                f"penetration exceeded {MAX_PENETRATION_FRACTION:.0%} of the radial clearance "
+                f"at t = {t:.6f} s ({phase:.1f} % of the cycle); head centre = "
+                f"{np.array2string(self.y[:3] * 1e6, precision=3)} µm. The load is too large "
+                "for this clearance and stiffness: check the load units (N vs %BW) and the "
+                "material moduli.", t=t, state=self.y.copy())
+        check_status(status, t, self.y, h, hint=f"({phase:.1f} % of the gait cycle) " + _HINT)
+
+    def _result(self, rows, counters, wall) -> CycleResult:
+        a = self.acc
+        stats = {
+            "sliding_distance_m": a[A_SLIDE],
+            "peak_contact_force_N": a[A_PEAK_FN],
+            "max_penetration_m": a[A_MAX_PEN],
+            "contact_events": int(a[A_EVENTS]),
+            "contact_impulse_Ns": a[A_IMPULSE],
+            "max_slip_speed_m_per_s": a[A_MAX_SLIP],
+            "peak_friction_force_N": a[A_PEAK_FT],
+        }
+        hertz = HertzContact.from_case(self.case)
+        stats["peak_contact_pressure_Pa"] = float(hertz.peak_pressure(a[A_PEAK_FN]))
+        return CycleResult(
+            rows=rows, stats=stats,
+            counters={"rhs_evaluations": int(counters[0]), "steps_accepted": int(counters[1]),
+                      "steps_rejected": int(counters[2])},
+            wall_time_s=wall,
+            head_dh_m=self.wear[1].copy() if self.wear_on else None,
+            cup_dh_m=self.wear[8].copy() if self.wear_on else None,
+        )
+
+    # -- the KKT reference path ---------------------------------------------------------
+
+    def run_cycle_kkt(self, baumgarte=(5.0, 5.0)) -> CycleResult:
+        """One gait period on the full Pinocchio model (Python, slow; reference).
+
+        State ``[q (6), v (6)]`` with the rotations driven by Φ = q_rot − θ(t).
+        Returns the same :class:`CycleResult` as :meth:`run_cycle`; the last
+        constraint moments λ are in ``stats["constraint_moment_Nm"]``.
+        """
+        import pinocchio as pin
+
+        model = self.model
+        val, d1, d2 = np.zeros(6), np.zeros(6), np.zeros(6)
+        y6 = np.zeros(6)
+        P, scratch, mem = self.P, self.scratch, self.mem
+        grid_cup, grid_head = self.grids
+        last_lambda = np.zeros(3)
+
+        def rhs(t, y, ctx, out):
+            q, v = y[:6], y[6:]
+            gait_channels(t, P[P_PERIOD], P[P_DTGRID], self.coef, val, d1, d2)
+            r, _ = model.femur_placement(q)
+            pin.forwardKinematics(model.model, model.data, q, v)
+            omega = pin.getFrameVelocity(model.model, model.data, model.head_frame,
+                                         pin.LOCAL_WORLD_ALIGNED).angular
+            scratch[0][:] = r
+            scratch[1][:] = omega
+            y6[:3], y6[3:] = q[:3], v[:3]
+            contact(y6, P, grid_cup, grid_head, mem, scratch)
+            f_hip = r @ val[3:6] if P[P_FFRAME] > 0.5 else val[3:6]
+            fn = scratch[7][2]
+            force = -fn * scratch[4] + scratch[6] - f_hip
+            a, lam = model.kkt_accelerations(q, v, force, d2[:3], q[3:] - val[:3],
+                                             v[3:] - d1[:3], *baumgarte)
+            last_lambda[:] = lam
+            out[:6] = v
+            out[6:] = a
+
+        def observer(t_old, y_old, t_new, y_new, h, j, ctx):
+            return head_observer(t_old, np.r_[y_old[:3], y_old[6:9]], t_new,
+                                 np.r_[y_new[:3], y_new[6:9]], h, j, ctx)
+
+        gait_channels(self.t, P[P_PERIOD], P[P_DTGRID], self.coef, val, d1, d2)
+        y = np.concatenate([self.y[:3], val[:3], self.y[3:], d1[:3]])
+        t_out = self.output_times()
+        rows = np.zeros((t_out.size, N_COLUMNS))
+        self.acc[:] = 0.0
+        counters = np.zeros(3, dtype=np.int64)
+        i = self.case.integrator
+        atol = np.concatenate([self.atol[:3], [1e-10] * 3, self.atol[3:], [1e-8] * 3])
+        start = time.perf_counter()
+        status, t, h = integrate(
+            rhs, observer, self.context(rows), self.t, y, t_out, RKF45.a, RKF45.b,
+            RKF45.error_weights, RKF45.c, RKF45.error_exponent, atol, i.rtol, self.h,
+            i.max_step_s, 1e-14, 50_000_000, counters)
+        wall = time.perf_counter() - start
+        self.y = np.concatenate([y[:3], y[6:9]])
+        self._check(status, t, h)
+        self.t, self.h = t, h
+        self.cycles_done += 1
+        result = self._result(rows, counters, wall)
+        result.stats["constraint_moment_Nm"] = last_lambda.copy()
+        return result
+
+
+def timeseries_frame(rows: np.ndarray):
+    """The time series rows as a pandas DataFrame with unit-named columns."""
+    import pandas as pd
+
+    return pd.DataFrame(rows, columns=list(TIMESERIES_COLUMNS))

@@ -1,0 +1,124 @@
+"""Archard wear accumulated on the head and cup node sets during the dynamics.
+
+Per accepted integrator step of length Δt, every node inside the Hertz patch
+gets ``Δh = k · p(ρ) · |v_T(node)| · Δt`` (PHYSICS.md §5), where
+
+* ρ is the chord distance from the node to the contact centre
+  ``Q = R_head n`` (the patch is a few degrees wide, chord = arc to 1e-3),
+* ``p(ρ) = p0 √(1 − ρ²/a²)`` (pressure mode 0, Hertz ellipsoid), or the mean
+  ``F/(πa²)`` (mode 1) or the peak ``p0`` (mode 2) over the patch,
+* ``v_T(node)`` is the tangential velocity of the head surface relative to the
+  (fixed) cup at the node: ``v = ė + ω × (R_head u)``, minus its normal part.
+
+Head nodes live in the femur frame, cup nodes in the pelvis frame.  To find
+the nodes in the patch without visiting all of them, nodes are grouped into
+cells (a coarse icosphere); a cell is visited only if its angular extent can
+reach the patch.  Cost per step: a few hundred dot products plus the nodes in
+the patch.
+
+``wear`` tuple layout (built by :func:`hipdyn.wear.surface.wear_context`), per
+surface (head first, then cup)::
+
+    nodes (n, 3) unit vectors, dh (n,) accumulated depth [m],
+    cell_centres (c, 3), cell_cos (c,), cell_sin (c,), cell_start (c + 1,) int64,
+    cell_members (n,) int64
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from hipdyn.layout import P_ESTAR, P_PRESSURE_MODE, P_RHEAD, P_RSTAR, P_WEAR_K, S_FN
+
+PRESSURE_MODES = {"hertz": 0, "mean": 1, "peak": 2}
+
+
+@numba.njit(cache=True)
+def _surface_step(nodes, dh, centres, ccos, csin, start, members, nx, ny, nz, r, is_head,
+                  vx, vy, vz, om, rh, a, p0, mode, k, dt):
+    cos_b = 1.0 - 0.5 * (a / rh) ** 2
+    sin_b = math.sqrt(max(0.0, 1.0 - cos_b * cos_b))
+    inv_a2 = 1.0 / (a * a)
+    rh2 = rh * rh
+    p_mean = p0 * 2.0 / 3.0
+    for c in range(centres.shape[0]):
+        d = centres[c, 0] * nx + centres[c, 1] * ny + centres[c, 2] * nz
+        # visit the cell if angle(centre, n) <= beta + cell radius
+        if d < cos_b * ccos[c] - sin_b * csin[c]:
+            continue
+        for m in range(start[c], start[c + 1]):
+            i = members[m]
+            ux, uy, uz = nodes[i, 0], nodes[i, 1], nodes[i, 2]
+            dx, dy, dz = ux - nx, uy - ny, uz - nz
+            rho2 = rh2 * (dx * dx + dy * dy + dz * dz)
+            s = 1.0 - rho2 * inv_a2
+            if s <= 0.0:
+                continue
+            if mode == 0:
+                p = p0 * math.sqrt(s)
+            elif mode == 1:
+                p = p_mean
+            else:
+                p = p0
+            if is_head:
+                px = r[0, 0] * ux + r[0, 1] * uy + r[0, 2] * uz
+                py = r[1, 0] * ux + r[1, 1] * uy + r[1, 2] * uz
+                pz = r[2, 0] * ux + r[2, 1] * uy + r[2, 2] * uz
+            else:
+                px, py, pz = ux, uy, uz
+            qx, qy, qz = rh * px, rh * py, rh * pz
+            sx = vx + om[1] * qz - om[2] * qy
+            sy = vy + om[2] * qx - om[0] * qz
+            sz = vz + om[0] * qy - om[1] * qx
+            vn = sx * px + sy * py + sz * pz
+            sx -= vn * px
+            sy -= vn * py
+            sz -= vn * pz
+            dh[i] += k * p * math.sqrt(sx * sx + sy * sy + sz * sz) * dt
+
+
+@numba.njit(cache=True)
+def archard_step(y, P, scratch, wear, dt):
+    """Add one step's Archard depth to both surfaces (scratch holds the contact)."""
+    r, om, nrm, sc = scratch[0], scratch[1], scratch[4], scratch[7]
+    fn = sc[S_FN]
+    if fn <= 0.0:
+        return
+    a = (3.0 * fn * P[P_RSTAR] / (4.0 * P[P_ESTAR])) ** (1.0 / 3.0)
+    p0 = 3.0 * fn / (2.0 * math.pi * a * a)
+    mode = int(P[P_PRESSURE_MODE])
+    k = P[P_WEAR_K]
+    rh = P[P_RHEAD]
+    nx, ny, nz = nrm[0], nrm[1], nrm[2]
+    hx = r[0, 0] * nx + r[1, 0] * ny + r[2, 0] * nz
+    hy = r[0, 1] * nx + r[1, 1] * ny + r[2, 1] * nz
+    hz = r[0, 2] * nx + r[1, 2] * ny + r[2, 2] * nz
+    _surface_step(wear[0], wear[1], wear[2], wear[3], wear[4], wear[5], wear[6], hx, hy, hz,
+                  r, True, y[3], y[4], y[5], om, rh, a, p0, mode, k, dt)
+    _surface_step(wear[7], wear[8], wear[9], wear[10], wear[11], wear[12], wear[13], nx, ny,
+                  nz, r, False, y[3], y[4], y[5], om, rh, a, p0, mode, k, dt)
+
+
+def build_cells(nodes: np.ndarray, centres: np.ndarray):
+    """Group unit-vector nodes by nearest cell centre.
+
+    Returns
+    -------
+    cell_cos, cell_sin : (c,) cosine and sine of each cell's angular radius
+    start : (c + 1,) int64 offsets into ``members``
+    members : (n,) int64 node indices sorted by cell
+    """
+    owner = np.empty(len(nodes), dtype=np.int64)
+    for lo in range(0, len(nodes), 8192):
+        owner[lo:lo + 8192] = np.argmax(nodes[lo:lo + 8192] @ centres.T, axis=1)
+    members = np.argsort(owner, kind="stable").astype(np.int64)
+    counts = np.bincount(owner, minlength=len(centres))
+    start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    cos_r = np.ones(len(centres))
+    np.minimum.at(cos_r, owner, np.einsum("ij,ij->i", nodes, centres[owner]))
+    # a small margin so rounding never drops a boundary node
+    angle = np.arccos(np.clip(cos_r, -1.0, 1.0)) + 1e-6
+    return np.cos(angle), np.sin(angle), start, members

@@ -1,0 +1,152 @@
+"""Worn bearing surfaces: node sets with a depth field, and everything derived.
+
+A :class:`WornSurface` owns the node directions, triangles, node areas and the
+accumulated wear depth of one component.  Everything derived from the depth
+(the latitude–longitude lookup grid of the hot loop, the worn vertex
+positions, the coal BVH) is rebuilt by one call, :meth:`WornSurface.derived`,
+keyed on a hash of the depth, so it can never go stale.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from hipdyn.mesh import cap, icosphere, node_areas
+from hipdyn.wear.archard import build_cells
+
+#: latitude–longitude lookup resolution [deg]
+LOOKUP_RESOLUTION_DEG = 0.5
+
+
+@dataclass
+class WornSurface:
+    """One bearing surface and its wear depth.
+
+    Attributes
+    ----------
+    name : {"head", "cup"}
+    frame : {"femur", "pelvis"}
+    radius_m : float
+        Unworn radius.
+    directions : (n, 3) unit vectors in ``frame``.
+    faces : (m, 3) int64 triangles.
+    areas_m2 : (n,) node areas on the unworn sphere.
+    depth_m : (n,) accumulated wear depth (positive = material removed).
+    """
+
+    name: str
+    frame: str
+    radius_m: float
+    directions: np.ndarray
+    faces: np.ndarray
+    areas_m2: np.ndarray
+    depth_m: np.ndarray = field(default=None)
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.depth_m is None:
+            self.depth_m = np.zeros(len(self.directions))
+
+    # -- wear figures ------------------------------------------------------------------
+
+    @property
+    def volume_m3(self) -> float:
+        """Volumetric wear ``Σ h dA`` [m³]."""
+        return float(np.dot(self.depth_m, self.areas_m2))
+
+    @property
+    def linear_m(self) -> float:
+        """Linear wear: the largest depth [m]."""
+        return float(self.depth_m.max(initial=0.0))
+
+    def vertices_m(self) -> np.ndarray:
+        """Worn surface points in ``frame`` [m]: the head shrinks, the cup grows."""
+        sign = -1.0 if self.name == "head" else 1.0
+        return self.directions * (self.radius_m + sign * self.depth_m)[:, None]
+
+    def add_depth(self, increment_m: np.ndarray) -> None:
+        """Add a depth increment (e.g. one cycle's wear times ΔN)."""
+        self.depth_m = self.depth_m + increment_m
+
+    # -- derived data, one call -----------------------------------------------------------
+
+    def _key(self) -> str:
+        return hashlib.blake2b(self.depth_m.tobytes(), digest_size=16).hexdigest()
+
+    def derived(self) -> dict:
+        """Lookup grid, worn vertices and coal model for the current depth.
+
+        Returns
+        -------
+        dict with ``grid`` ((n_lat+1, n_lon+1) depth [m] for
+        :func:`hipdyn.dynamics.depth_lookup`), ``vertices`` (n, 3) and ``bvh``
+        (coal.BVHModelOBBRSS of the worn triangles, built on first use).
+        """
+        key = self._key()
+        if self._cache.get("key") != key:
+            self._cache = {"key": key, "grid": self._lookup_grid(), "vertices": self.vertices_m()}
+        return self._cache
+
+    def bvh(self):
+        """coal BVH of the worn surface (rebuilt whenever the depth changed)."""
+        d = self.derived()
+        if "bvh" not in d:
+            import coal
+
+            model = coal.BVHModelOBBRSS()
+            model.beginModel(len(self.faces), len(d["vertices"]))
+            model.addVertices(np.asarray(d["vertices"], dtype=float))
+            model.addTriangles(np.asarray(self.faces, dtype=np.int64))
+            model.endModel()
+            d["bvh"] = model
+        return d["bvh"]
+
+    def _lookup_grid(self) -> np.ndarray:
+        n_lat = int(round(180.0 / LOOKUP_RESOLUTION_DEG))
+        n_lon = 2 * n_lat
+        if not np.any(self.depth_m):
+            return np.zeros((n_lat + 1, n_lon + 1))
+        lat = np.linspace(-np.pi / 2, np.pi / 2, n_lat + 1)
+        lon = np.linspace(-np.pi, np.pi, n_lon + 1)
+        la, lo = np.meshgrid(lat, lon, indexing="ij")
+        pts = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)], axis=-1)
+        # inverse-distance weights of the 3 nearest nodes: smooth and local
+        dist, idx = cKDTree(self.directions).query(pts.reshape(-1, 3), k=3)
+        w = 1.0 / np.maximum(dist, 1e-9) ** 2
+        vals = np.sum(w * self.depth_m[idx], axis=1) / np.sum(w, axis=1)
+        # outside the surface (beyond a cup's rim) the nearest node is far: no wear
+        spacing = np.sqrt(np.mean(self.areas_m2)) / self.radius_m
+        vals[dist[:, 0] > 2.0 * spacing] = 0.0
+        return vals.reshape(n_lat + 1, n_lon + 1)
+
+    def kernel_arrays(self, cell_level: int):
+        """The 7 arrays of this surface in the wear tuple (see hipdyn.wear.archard)."""
+        centres, _ = icosphere(cell_level)
+        ccos, csin, start, members = build_cells(self.directions, centres)
+        return (np.ascontiguousarray(self.directions), np.zeros(len(self.directions)),
+                centres, ccos, csin, start, members)
+
+
+def head_surface(radius_m: float, level: int) -> WornSurface:
+    """Full sphere of the head in the femur frame."""
+    v, f = icosphere(level)
+    return WornSurface("head", "femur", radius_m, v, f, node_areas(v, f, radius_m))
+
+
+def cup_surface(radius_m: float, axis: np.ndarray, half_angle_deg: float,
+                level: int) -> WornSurface:
+    """Spherical cap of the cup in the pelvis frame."""
+    v, f, _ = cap(level, axis, half_angle_deg)
+    fraction = (1.0 - np.cos(np.deg2rad(half_angle_deg))) / 2.0
+    return WornSurface("cup", "pelvis", radius_m, v, f, node_areas(v, f, radius_m, fraction))
+
+
+def empty_wear_tuple():
+    """A wear tuple with no nodes (wear accumulation off)."""
+    one = (np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
+           np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
+    return one + tuple(a.copy() for a in one)
