@@ -195,7 +195,15 @@ def contact(y, P, depth_cup, depth_head, mem, scratch):
     sc[S_DELTA_DOT] = delta_dot
     if delta <= 0.0:
         return
-    v_imp = max(mem[M_VIMPACT], P[P_VFLOOR])
+    # Within the event the impact velocity is remembered.  A state that penetrates
+    # before the observer has opened an event (an RK stage of the step that crosses
+    # δ = 0) is at its own impact: its normal speed |δ̇| is the impact velocity.
+    # (Flooring a rebounding stage's δ̇ < 0 instead would cancel the force and let
+    # the step pass the wall unseen by the error estimate.)
+    if mem[M_INCONTACT] > 0.5:
+        v_imp = max(mem[M_VIMPACT], P[P_VFLOOR])
+    else:
+        v_imp = max(abs(delta_dot), P[P_VFLOOR])
     fn = normal_force(P[P_K], P[P_CHI], delta, delta_dot, v_imp)
     sc[S_FN] = fn
     # slip velocity of the head's contact point: v = ė + ω × (R_head n)
@@ -306,6 +314,41 @@ def write_row(t, y, P, scratch, row):
 
 
 @numba.njit(cache=True)
+def _radial(y, P):
+    """Unworn penetration δ = |e| − c and its rate for state y."""
+    ne = math.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2)
+    if ne < 1e-15:
+        return -P[P_CLEAR], 0.0
+    return ne - P[P_CLEAR], (y[0] * y[3] + y[1] * y[4] + y[2] * y[5]) / ne
+
+
+@numba.njit(cache=True)
+def _crossing_rate(t_old, y_old, t_new, y_new, P):
+    """δ̇ at the zero crossing of δ inside a step (Hermite interpolation, bisection)."""
+    d0, r0 = _radial(y_old, P)
+    d1, r1 = _radial(y_new, P)
+    h = t_new - t_old
+    if d0 >= 0.0 or d1 <= 0.0 or h <= 0.0:
+        return r1
+    m0, m1 = r0 * h, r1 * h
+    lo, hi = 0.0, 1.0
+    for _ in range(40):
+        s = 0.5 * (lo + hi)
+        s2, s3 = s * s, s * s * s
+        val = (2 * s3 - 3 * s2 + 1) * d0 + (s3 - 2 * s2 + s) * m0 + (-2 * s3 + 3 * s2) * d1 \
+            + (s3 - s2) * m1
+        if val > 0.0:
+            hi = s
+        else:
+            lo = s
+    s = 0.5 * (lo + hi)
+    s2 = s * s
+    slope = (6 * s2 - 6 * s) * d0 + (3 * s2 - 4 * s + 1) * m0 + (-6 * s2 + 6 * s) * d1 \
+        + (3 * s2 - 2 * s) * m1
+    return slope / h
+
+
+@numba.njit(cache=True)
 def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
     """Per accepted step: contact-event memory, accumulators, wear, output rows."""
     P, coef, depth_cup, depth_head, mem, acc, rows, wear, scratch = (
@@ -319,7 +362,9 @@ def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
     if delta > 0.0:
         if mem[M_INCONTACT] < 0.5:
             # A new contact event: its impact velocity scales the hysteresis damping.
-            mem[M_VIMPACT] = max(sc[S_DELTA_DOT], P[P_VFLOOR])
+            # Take δ̇ where δ crossed zero (cubic Hermite over the step), so the value
+            # does not depend on where the step happened to end.
+            mem[M_VIMPACT] = max(_crossing_rate(t_old, y_old, t_new, y_new, P), P[P_VFLOOR])
             mem[M_INCONTACT] = 1.0
             acc[A_EVENTS] += 1.0
             # the force at the new state uses the new impact velocity

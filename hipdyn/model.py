@@ -107,9 +107,26 @@ class HipModel:
         a : numpy.ndarray, shape (6,)
             Generalised accelerations.
         lam : numpy.ndarray, shape (3,)
-            Constraint moments [N·m] (hip moments about the joint axes that
-            impose the prescribed rotation).
+            Constraint moments [N·m] in ``M q̈ + Φ_qᵀ λ = τ − b`` (the hip
+            moments about the joint axes that impose the prescribed rotation).
+
+        Notes
+        -----
+        Pinocchio's ``forwardDynamics(q, v, τ, J, γ_p)`` solves
+        ``[[M, Jᵀ], [J, 0]] [a; −λ_p] = [τ − b; −γ_p]`` in C++ (API_NOTES.md
+        §2.1), i.e. ``J a = −γ_p`` and ``λ = −λ_p``.
         """
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        jac = pin.getFrameJacobian(model, data, self.head_frame, pin.LOCAL_WORLD_ALIGNED)
+        tau = jac[:3].T @ force_head
+        gamma = theta_dd - 2.0 * baumgarte_alpha * phi_dot - baumgarte_beta**2 * phi
+        a = pin.forwardDynamics(model, data, q, v, tau, self._phi_q, -gamma)
+        return a.copy(), -data.lambda_c.copy()
+
+    def kkt_accelerations_numpy(self, q, v, force_head, theta_dd, phi, phi_dot,
+                                baumgarte_alpha=5.0, baumgarte_beta=5.0):
+        """The same KKT solve assembled explicitly with crba/nle and numpy (test oracle)."""
         model, data = self.model, self.data
         m_mat = pin.crba(model, data, q)
         bias = pin.nonLinearEffects(model, data, q, v)

@@ -126,11 +126,28 @@ class GaitInput:
 class Integrator:
     """RKF45 tolerances and output sampling."""
 
-    atol_position_m: float = 1e-10
-    atol_velocity_m_per_s: float = 1e-5
-    rtol: float = 1e-6
+    atol_position_m: float = 1e-11
+    atol_velocity_m_per_s: float = 1e-6
+    rtol: float = 1e-7
     max_step_s: float = 1e-3
     output_interval_s: float = 1e-3
+
+
+@dataclass(frozen=True)
+class Wear:
+    """Archard wear and the geometry-update schedule (PHYSICS.md §5).
+
+    Each geometry update simulates ``warmup_cycles`` (no wear recorded) and
+    then ``run.cycles`` measured cycles; their mean per-cycle depth times the
+    update interval ΔN is added to the surfaces, until ``horizon_Mc``.
+    """
+
+    enabled: bool = True
+    horizon_Mc: float = 2.0
+    update_interval_Mc: float = 0.25
+    warmup_cycles: int = 1
+    mesh_level: int = 6
+    pressure: str = "hertz"
 
 
 @dataclass(frozen=True)
@@ -150,6 +167,7 @@ SECTIONS: dict[str, type] = {
     "body": Body,
     "gait": GaitInput,
     "integrator": Integrator,
+    "wear": Wear,
     "run": Run,
 }
 
@@ -157,6 +175,7 @@ DAMPING_LAWS = ("lankarani-nikravesh", "flores", "hunt-crossley", "none")
 FRICTION_LAWS = ("stribeck", "ambrosio", "threlfall", "none")
 RUN_MODES = ("dynamic", "quasistatic")
 RUN_PATHS = ("reduced", "kkt")
+PRESSURE_MODES = ("hertz", "mean", "peak")
 
 
 @dataclass(frozen=True)
@@ -170,6 +189,7 @@ class Case:
     body: Body = field(default_factory=Body)
     gait: GaitInput = field(default_factory=GaitInput)
     integrator: Integrator = field(default_factory=Integrator)
+    wear: Wear = field(default_factory=Wear)
     run: Run = field(default_factory=Run)
 
     def replace(self, **changes: dict[str, Any]) -> Case:
@@ -255,6 +275,10 @@ def _coerce(value: Any, factor: float, typ: str, where: str):
     if typ == "str":
         if not isinstance(value, str):
             raise CaseError(f"{where}: expected a text value in quotes, got {value!r}")
+        return value
+    if typ == "bool":
+        if not isinstance(value, bool):
+            raise CaseError(f"{where}: expected true or false, got {value!r}")
         return value
     if typ == "int":
         if isinstance(value, bool) or not isinstance(value, int):
@@ -368,6 +392,17 @@ def validate(case: Case) -> Case:
              "integrator tolerances must be > 0 (and rtol < 1)")
     _require(0 < i.output_interval_s <= 0.1 and i.max_step_s > 0,
              "integrator.output_interval_s must be in (0, 0.1] s and max_step_s > 0")
+    w = case.wear
+    _require(w.horizon_Mc > 0 and 0 < w.update_interval_Mc <= w.horizon_Mc,
+             f"wear: need 0 < update_interval_Mc ({w.update_interval_Mc}) <= horizon_Mc "
+             f"({w.horizon_Mc})")
+    _require(w.horizon_Mc / w.update_interval_Mc <= 10_000,
+             "wear: more than 10 000 geometry updates; raise update_interval_Mc")
+    _require(w.warmup_cycles >= 0, "wear.warmup_cycles must be >= 0")
+    _require(3 <= w.mesh_level <= 8, f"wear.mesh_level = {w.mesh_level}: must be 3–8 "
+             "(6 gives ~1.1° node spacing)")
+    _require(w.pressure in PRESSURE_MODES, _unknown("pressure mode", w.pressure,
+                                                     PRESSURE_MODES, "wear.pressure"))
     _require(case.run.cycles >= 1, f"run.cycles = {case.run.cycles}: must be >= 1")
     _require(case.run.mode in RUN_MODES, _unknown("mode", case.run.mode, RUN_MODES, "run.mode"))
     _require(case.run.path in RUN_PATHS, _unknown("path", case.run.path, RUN_PATHS, "run.path"))

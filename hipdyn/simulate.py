@@ -68,6 +68,31 @@ class CycleResult:
     cup_dh_m: np.ndarray | None = None
 
 
+_COMPILED = {"done": False, "seconds": 0.0}
+
+
+def compile_kernels() -> float:
+    """JIT-compile the hot loop once per process (a 1 µs integration); return seconds.
+
+    Called before timed runs so that ``wall_time_s`` measures simulation only.
+    """
+    if _COMPILED["done"]:
+        return 0.0
+    from hipdyn.gait.iso14242 import iso14242_1
+
+    start = time.perf_counter()
+    sim = Simulation(Case(), iso14242_1(samples=16), _warm=True)
+    rows = np.zeros((1, N_COLUMNS))
+    counters = np.zeros(3, dtype=np.int64)
+    y = sim.y.copy()
+    integrate_compiled(head_rhs, head_observer, sim.context(rows), 0.0, y, np.array([1e-6]),
+                       RKF45.a, RKF45.b, RKF45.error_weights, RKF45.c, RKF45.error_exponent,
+                       sim.atol, 1e-6, 1e-7, 1e-3, 1e-14, 1000, counters)
+    _COMPILED["done"] = True
+    _COMPILED["seconds"] = time.perf_counter() - start
+    return _COMPILED["seconds"]
+
+
 def parameter_vector(case: Case, model: HipModel, gait: GaitCycle, worn: bool,
                      wear_on: bool, pressure_mode: int = 0) -> np.ndarray:
     """Fill the compiled kernels' parameter array from the case."""
@@ -119,7 +144,7 @@ class Simulation:
 
     def __init__(self, case: Case, gait: GaitCycle, head: WornSurface | None = None,
                  cup: WornSurface | None = None, accumulate_wear: bool = False,
-                 pressure_mode: int = 0, cell_level: int = 3):
+                 pressure_mode: int = 0, cell_level: int = 3, _warm: bool = False):
         self.case = case
         self.gait = gait
         self.model = HipModel(mass_kg=case.body.mass_kg,
@@ -147,6 +172,12 @@ class Simulation:
         i = case.integrator
         self.atol = np.array([i.atol_position_m] * 3 + [i.atol_velocity_m_per_s] * 3)
         self.cycles_done = 0
+        if not _warm:
+            compile_kernels()
+
+    def record_wear(self, on: bool) -> None:
+        """Switch Archard accumulation on or off (e.g. off during warm-up cycles)."""
+        self.P[P_WEAR_ON] = 1.0 if (on and self.wear_on) else 0.0
 
     def initial_state(self) -> np.ndarray:
         """At rest, ``initial_gap_m`` short of the wall along the initial load.
@@ -191,6 +222,30 @@ class Simulation:
         self.t, self.h = t, h
         self.cycles_done += 1
         return self._result(rows, counters, wall)
+
+    def run_cycle_quasistatic(self, steps_per_cycle: int = 20_000) -> CycleResult:
+        """One cycle of the inertia-free, frictionless equilibrium (see wear.quasistatic)."""
+        from hipdyn.wear.quasistatic import quasistatic_cycle
+
+        t_out = self.output_times()
+        n_out = t_out.size
+        steps = max(steps_per_cycle // n_out, 1) * n_out
+        rows = np.zeros((n_out, N_COLUMNS))
+        self.acc[:] = 0.0
+        for k in (1, 8):
+            self.wear[k][:] = 0.0
+        saved = self.P.copy()
+        # equilibrium: no damping, no friction
+        self.P[P_CHI] = 0.0
+        self.P[P_FRIC] = 0.0
+        start = time.perf_counter()
+        status = quasistatic_cycle(self.context(rows), self.t, self.gait.period_s, steps, t_out)
+        wall = time.perf_counter() - start
+        self.P[:] = saved
+        self.t += self.gait.period_s
+        self._check(STATUS_OBSERVER + status if status else 0, self.t, 0.0)
+        self.cycles_done += 1
+        return self._result(rows, np.array([0, steps, 0]), wall)
 
     def _check(self, status: int, t: float, h: float) -> None:
         phase = (t % self.gait.period_s) / self.gait.period_s * 100
@@ -246,12 +301,11 @@ class Simulation:
         def rhs(t, y, ctx, out):
             q, v = y[:6], y[6:]
             gait_channels(t, P[P_PERIOD], P[P_DTGRID], self.coef, val, d1, d2)
-            r, _ = model.femur_placement(q)
             pin.forwardKinematics(model.model, model.data, q, v)
-            omega = pin.getFrameVelocity(model.model, model.data, model.head_frame,
-                                         pin.LOCAL_WORLD_ALIGNED).angular
+            r = model.data.oMi[model.femur_joint].rotation
             scratch[0][:] = r
-            scratch[1][:] = omega
+            scratch[1][:] = pin.getFrameVelocity(model.model, model.data, model.head_frame,
+                                                 pin.LOCAL_WORLD_ALIGNED).angular
             y6[:3], y6[3:] = q[:3], v[:3]
             contact(y6, P, grid_cup, grid_head, mem, scratch)
             f_hip = r @ val[3:6] if P[P_FFRAME] > 0.5 else val[3:6]

@@ -37,8 +37,9 @@ PRESSURE_MODES = {"hertz": 0, "mean": 1, "peak": 2}
 
 
 @numba.njit(cache=True)
-def _surface_step(nodes, dh, centres, ccos, csin, start, members, nx, ny, nz, r, is_head,
-                  vx, vy, vz, om, rh, a, p0, mode, k, dt):
+def _surface_step(nodes, dh, centres, ccos, csin, start, members, nx, ny, nz,
+                  vx, vy, vz, wx, wy, wz, rh, a, p0, mode, k, dt):
+    """One surface: nodes, contact direction n, centre velocity v and ω in its own frame."""
     cos_b = 1.0 - 0.5 * (a / rh) ** 2
     sin_b = math.sqrt(max(0.0, 1.0 - cos_b * cos_b))
     inv_a2 = 1.0 / (a * a)
@@ -52,9 +53,11 @@ def _surface_step(nodes, dh, centres, ccos, csin, start, members, nx, ny, nz, r,
         for m in range(start[c], start[c + 1]):
             i = members[m]
             ux, uy, uz = nodes[i, 0], nodes[i, 1], nodes[i, 2]
-            dx, dy, dz = ux - nx, uy - ny, uz - nz
-            rho2 = rh2 * (dx * dx + dy * dy + dz * dz)
-            s = 1.0 - rho2 * inv_a2
+            cos_un = ux * nx + uy * ny + uz * nz
+            if cos_un <= cos_b:
+                continue
+            # chord² = 2 R² (1 − cos)
+            s = 1.0 - 2.0 * rh2 * (1.0 - cos_un) * inv_a2
             if s <= 0.0:
                 continue
             if mode == 0:
@@ -63,21 +66,14 @@ def _surface_step(nodes, dh, centres, ccos, csin, start, members, nx, ny, nz, r,
                 p = p_mean
             else:
                 p = p0
-            if is_head:
-                px = r[0, 0] * ux + r[0, 1] * uy + r[0, 2] * uz
-                py = r[1, 0] * ux + r[1, 1] * uy + r[1, 2] * uz
-                pz = r[2, 0] * ux + r[2, 1] * uy + r[2, 2] * uz
-            else:
-                px, py, pz = ux, uy, uz
-            qx, qy, qz = rh * px, rh * py, rh * pz
-            sx = vx + om[1] * qz - om[2] * qy
-            sy = vy + om[2] * qx - om[0] * qz
-            sz = vz + om[0] * qy - om[1] * qx
-            vn = sx * px + sy * py + sz * pz
-            sx -= vn * px
-            sy -= vn * py
-            sz -= vn * pz
-            dh[i] += k * p * math.sqrt(sx * sx + sy * sy + sz * sz) * dt
+            # v = ė + ω × (R u); its normal part is ė·u because (ω × u)·u = 0
+            sx = vx + rh * (wy * uz - wz * uy)
+            sy = vy + rh * (wz * ux - wx * uz)
+            sz = vz + rh * (wx * uy - wy * ux)
+            vn = vx * ux + vy * uy + vz * uz
+            slip2 = sx * sx + sy * sy + sz * sz - vn * vn
+            if slip2 > 0.0:
+                dh[i] += k * p * math.sqrt(slip2) * dt
 
 
 @numba.njit(cache=True)
@@ -92,14 +88,19 @@ def archard_step(y, P, scratch, wear, dt):
     mode = int(P[P_PRESSURE_MODE])
     k = P[P_WEAR_K]
     rh = P[P_RHEAD]
-    nx, ny, nz = nrm[0], nrm[1], nrm[2]
-    hx = r[0, 0] * nx + r[1, 0] * ny + r[2, 0] * nz
-    hy = r[0, 1] * nx + r[1, 1] * ny + r[2, 1] * nz
-    hz = r[0, 2] * nx + r[1, 2] * ny + r[2, 2] * nz
-    _surface_step(wear[0], wear[1], wear[2], wear[3], wear[4], wear[5], wear[6], hx, hy, hz,
-                  r, True, y[3], y[4], y[5], om, rh, a, p0, mode, k, dt)
-    _surface_step(wear[7], wear[8], wear[9], wear[10], wear[11], wear[12], wear[13], nx, ny,
-                  nz, r, False, y[3], y[4], y[5], om, rh, a, p0, mode, k, dt)
+    # Head nodes are in the femur frame: express n, ė and ω there once (Rᵀ·).
+    h = np.empty(9)
+    vecs = (nrm[0], nrm[1], nrm[2], y[3], y[4], y[5], om[0], om[1], om[2])
+    for j in range(3):
+        x, yy, z = vecs[3 * j], vecs[3 * j + 1], vecs[3 * j + 2]
+        h[3 * j] = r[0, 0] * x + r[1, 0] * yy + r[2, 0] * z
+        h[3 * j + 1] = r[0, 1] * x + r[1, 1] * yy + r[2, 1] * z
+        h[3 * j + 2] = r[0, 2] * x + r[1, 2] * yy + r[2, 2] * z
+    _surface_step(wear[0], wear[1], wear[2], wear[3], wear[4], wear[5], wear[6],
+                  h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8], rh, a, p0, mode, k, dt)
+    _surface_step(wear[7], wear[8], wear[9], wear[10], wear[11], wear[12], wear[13],
+                  nrm[0], nrm[1], nrm[2], y[3], y[4], y[5], om[0], om[1], om[2],
+                  rh, a, p0, mode, k, dt)
 
 
 def build_cells(nodes: np.ndarray, centres: np.ndarray):

@@ -46,6 +46,7 @@ class WornSurface:
     areas_m2: np.ndarray
     depth_m: np.ndarray = field(default=None)
     _cache: dict = field(default_factory=dict, repr=False)
+    _cells: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         if self.depth_m is None:
@@ -108,27 +109,50 @@ class WornSurface:
     def _lookup_grid(self) -> np.ndarray:
         n_lat = int(round(180.0 / LOOKUP_RESOLUTION_DEG))
         n_lon = 2 * n_lat
-        if not np.any(self.depth_m):
-            return np.zeros((n_lat + 1, n_lon + 1))
-        lat = np.linspace(-np.pi / 2, np.pi / 2, n_lat + 1)
-        lon = np.linspace(-np.pi, np.pi, n_lon + 1)
+        grid = np.zeros((n_lat + 1, n_lon + 1))
+        worn = self.depth_m > 0
+        if not np.any(worn):
+            return grid
+        # Only the grid window around the worn nodes needs values; elsewhere h = 0.
+        spacing = np.sqrt(np.mean(self.areas_m2)) / self.radius_m
+        u = self.directions[worn]
+        lat_n = np.arcsin(np.clip(u[:, 2], -1, 1))
+        lon_n = np.arctan2(u[:, 1], u[:, 0])
+        step = np.pi / n_lat
+        pad = 3.0 * spacing
+        i0 = max(int((lat_n.min() - pad + np.pi / 2) / step), 0)
+        i1 = min(int((lat_n.max() + pad + np.pi / 2) / step) + 1, n_lat)
+        if lon_n.max() - lon_n.min() < np.pi and np.cos(lat_n).min() > 0.05:
+            pad_lon = pad / np.cos(np.abs(lat_n).max() + pad)
+            j0 = max(int((lon_n.min() - pad_lon + np.pi) / step), 0)
+            j1 = min(int((lon_n.max() + pad_lon + np.pi) / step) + 1, n_lon)
+        else:
+            j0, j1 = 0, n_lon
+        lat = -np.pi / 2 + step * np.arange(i0, i1 + 1)
+        lon = -np.pi + step * np.arange(j0, j1 + 1)
         la, lo = np.meshgrid(lat, lon, indexing="ij")
         pts = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)], axis=-1)
         # inverse-distance weights of the 3 nearest nodes: smooth and local
         dist, idx = cKDTree(self.directions).query(pts.reshape(-1, 3), k=3)
         w = 1.0 / np.maximum(dist, 1e-9) ** 2
         vals = np.sum(w * self.depth_m[idx], axis=1) / np.sum(w, axis=1)
-        # outside the surface (beyond a cup's rim) the nearest node is far: no wear
-        spacing = np.sqrt(np.mean(self.areas_m2)) / self.radius_m
+        # beyond a cup's rim the nearest node is far away: no wear there
         vals[dist[:, 0] > 2.0 * spacing] = 0.0
-        return vals.reshape(n_lat + 1, n_lon + 1)
+        grid[i0:i1 + 1, j0:j1 + 1] = vals.reshape(la.shape)
+        return grid
 
     def kernel_arrays(self, cell_level: int):
-        """The 7 arrays of this surface in the wear tuple (see hipdyn.wear.archard)."""
-        centres, _ = icosphere(cell_level)
-        ccos, csin, start, members = build_cells(self.directions, centres)
+        """The 7 arrays of this surface in the wear tuple (see hipdyn.wear.archard).
+
+        The cells depend on the node directions only, never on the depth, so
+        they are built once per surface.
+        """
+        key = ("cells", cell_level)
+        if key not in self._cells:
+            centres, _ = icosphere(cell_level)
+            self._cells[key] = (centres, *build_cells(self.directions, centres))
         return (np.ascontiguousarray(self.directions), np.zeros(len(self.directions)),
-                centres, ccos, csin, start, members)
+                *self._cells[key])
 
 
 def head_surface(radius_m: float, level: int) -> WornSurface:
