@@ -1,6 +1,48 @@
 """Gait input: the cycle object, the built-in ISO 14242-1 cycle and file readers."""
 
-from hipdyn.gait.cycle import ANGLE_NAMES, EULER_SEQUENCE, FORCE_FRAMES, GaitCycle
+from hipdyn.gait.cycle import (
+    ANGLE_NAMES,
+    EULER_SEQUENCE,
+    FORCE_FRAMES,
+    GaitCycle,
+    GaitTrial,
+    body_weight_N,
+    femur_to_pelvis,
+    heel_strikes,
+    mirror_left_to_right,
+    newton_to_percent_bw,
+    pelvis_to_femur,
+    percent_bw_to_newton,
+)
 from hipdyn.gait.iso14242 import BUILTIN, iso14242_1
+from hipdyn.gait.opensim import read_opensim, read_opensim_trial, read_storage
+from hipdyn.gait.options import gait_from_args, load_gait
+from hipdyn.gait.orthoload import hipdyn_to_orthoload, orthoload_to_hipdyn, read_orthoload_csv
+from hipdyn.gait.readers import read_hipdyn_csv, write_hipdyn_csv
 
-__all__ = ["ANGLE_NAMES", "BUILTIN", "EULER_SEQUENCE", "FORCE_FRAMES", "GaitCycle", "iso14242_1"]
+__all__ = [
+    "ANGLE_NAMES",
+    "BUILTIN",
+    "EULER_SEQUENCE",
+    "FORCE_FRAMES",
+    "GaitCycle",
+    "GaitTrial",
+    "body_weight_N",
+    "femur_to_pelvis",
+    "gait_from_args",
+    "heel_strikes",
+    "hipdyn_to_orthoload",
+    "iso14242_1",
+    "load_gait",
+    "mirror_left_to_right",
+    "newton_to_percent_bw",
+    "orthoload_to_hipdyn",
+    "pelvis_to_femur",
+    "percent_bw_to_newton",
+    "read_hipdyn_csv",
+    "read_opensim",
+    "read_opensim_trial",
+    "read_orthoload_csv",
+    "read_storage",
+    "write_hipdyn_csv",
+]

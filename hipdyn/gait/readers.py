@@ -1,0 +1,587 @@
+"""The hipdyn gait CSV schema, and the text-table checks every gait reader shares.
+
+The schema (docs/gait_input.md)::
+
+    # force_frame: pelvis            required: frame of Fx, Fy, Fz (pelvis or femur)
+    # period_s: 1.0                  optional: cycle duration [s]
+    # body_mass_kg: 72.6             optional (required for forces in %BW or BW)
+    # name: ISO 14242-1 walking      optional label
+    # source: where the numbers come from
+    time [s],flexion [deg],adduction [deg],rotation [deg],Fx [N],Fy [N],Fz [N]
+    0.000,25.0,-0.0,2.0,0.0,-300.0,0.0
+    ...
+
+One cycle per file.  Time runs from the first row (its value is the cycle's
+origin) to before ``period_s``; a last row at exactly one period after the
+first, repeating the first row, is accepted as the closing row and dropped.
+Without ``# period_s`` the period is that closing row's time, or else the last
+time plus the median step.  Instead of ``time [s|ms]`` a ``cycle [%]`` column
+(0–100, needs ``period_s``) may give the phase.  Angles are hipdyn's flexion,
+adduction, internal rotation (intrinsic Z–X′–Y″); the force acts on the
+femoral head.  Column order is free, names are case-insensitive, other
+columns are ignored.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import logging
+import math
+import os
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hipdyn.errors import GaitError
+from hipdyn.gait.cycle import (
+    ANGLE_NAMES,
+    FORCE_FRAMES,
+    STANDARD_GRAVITY_M_PER_S2,
+    GaitCycle,
+    body_weight_N,
+    newton_to_percent_bw,
+)
+
+log = logging.getLogger("hipdyn")
+
+#: files larger than this are refused rather than read into memory [bytes]
+MAX_FILE_BYTES = 200 * 1024 * 1024
+#: |angle| beyond a full turn cannot be a hip angle: a unit error [rad]
+MAX_ABS_ANGLE_RAD = 2.0 * math.pi
+#: |F| beyond 100 kN cannot be a hip contact force: a unit error [N]
+MAX_ABS_FORCE_N = 1e5
+#: a declared-degree angle set whose largest |value| stays below this looks like radians
+RADIAN_LOOKALIKE_DEG = 3.2
+
+TIME_UNITS = {"s": 1.0, "ms": 1e-3}
+ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
+#: force units; the body-weight ones are resolved with a body mass
+FORCE_UNITS = {"n": 1.0, "kn": 1e3, "%bw": None, "bw": None}
+FORCE_COLUMNS = ("fx", "fy", "fz")
+CSV_DOC = "see docs/gait_input.md"
+
+_META = re.compile(r"^#\s*([A-Za-z_][A-Za-z0-9_]*)\s*:\s*(.*?)\s*$")
+_HEADER_CELL = re.compile(r"^(?P<name>[^\[\]]*?)\s*(?:\[(?P<unit>[^\[\]]*)\])?$")
+
+
+# -- raw text ------------------------------------------------------------------------
+
+
+def read_lines(path: str | os.PathLike, what: str = "gait file") -> list[str]:
+    """The lines of a text file, line endings removed (LF, CRLF or CR).
+
+    Raises :class:`GaitError` for a missing, unreadable, empty, oversized or
+    binary file.  UTF-8 is expected (a BOM is ignored); other bytes are read as
+    Latin-1 with a warning.
+    """
+    name = str(path)
+    try:
+        size = os.path.getsize(path)
+        if size > MAX_FILE_BYTES:
+            raise GaitError(f"{name}: {what} is {size / 2**20:.0f} MiB, larger than the "
+                            f"{MAX_FILE_BYTES // 2**20} MiB hipdyn reads; cut it down first")
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except IsADirectoryError:
+        raise GaitError(f"{name}: is a directory, expected a {what}") from None
+    except FileNotFoundError:
+        raise GaitError(f"{name}: no such {what}; check the path") from None
+    except OSError as exc:
+        raise GaitError(f"{name}: cannot read the {what} ({exc.strerror or exc}); "
+                        "check the path and permissions") from None
+    if not raw.strip():
+        raise GaitError(f"{name}: the {what} is empty; expected a text table ({CSV_DOC})")
+    bad = re.search(rb"[\x00-\x08\x0b\x0e-\x1f\x7f]", raw)
+    if bad:
+        line = raw.count(b"\n", 0, bad.start()) + 1
+        raise GaitError(f"{name}: line {line}: binary byte 0x{raw[bad.start()]:02x} at offset "
+                        f"{bad.start()}; expected a text {what} (CSV or OpenSim .mot/.sto)")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        log.warning("%s: line %d is not UTF-8; reading the file as Latin-1", name, line)
+        text = raw.decode("latin-1")
+    return text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+
+
+# -- the CSV table ------------------------------------------------------------------
+
+
+@dataclass
+class Column:
+    """One CSV column: its header cell, normalised name, unit and position."""
+
+    header: str
+    key: str
+    unit: str | None
+    index: int
+
+    def where(self) -> str:
+        return f"column {self.index + 1} '{self.header}'"
+
+
+@dataclass
+class CsvTable:
+    """A parsed CSV: ``# key: value`` metadata, header and numbers.
+
+    Attributes
+    ----------
+    path : str
+        File name, for messages.
+    meta : dict[str, tuple[str, int]]
+        Lower-case key → (value, line number).
+    columns : list[Column]
+        Header columns.
+    data : numpy.ndarray, shape (n_rows, n_columns)
+        Finite numbers.
+    row_lines : numpy.ndarray of int, shape (n_rows,)
+        1-based file line of each row.
+    """
+
+    path: str
+    meta: dict[str, tuple[str, int]]
+    columns: list[Column]
+    data: np.ndarray
+    row_lines: np.ndarray
+
+    def find(self, key: str) -> Column | None:
+        """The column named ``key`` (case-insensitive), or None."""
+        return next((c for c in self.columns if c.key == key), None)
+
+    def header_list(self) -> str:
+        return ", ".join(f"'{c.header}'" for c in self.columns)
+
+    def meta_float(self, key: str) -> float | None:
+        """A numeric metadata value, or None when the key is absent."""
+        if key not in self.meta:
+            return None
+        text, line = self.meta[key]
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not math.isfinite(value) or value <= 0:
+            raise GaitError(f"{self.path}: line {line}: '# {key}: {text}' is not a positive "
+                            f"number; write e.g. '# {key}: 1.0'")
+        return value
+
+    def require(self, key: str, units: dict, what: str) -> tuple[Column, np.ndarray]:
+        """Column ``key`` and its values in SI, checking that its unit is one of ``units``."""
+        col = self.find(key)
+        if col is None:
+            raise GaitError(f"{self.path}: no '{key}' column ({what}); the header has "
+                            f"{self.header_list()}; add it ({CSV_DOC})")
+        unit = (col.unit or "").casefold()
+        allowed = ", ".join(f"[{u}]" for u in _unit_labels(units))
+        if not col.unit:
+            raise GaitError(f"{self.path}: {col.where()} has no unit; write it in brackets, "
+                            f"one of {allowed}")
+        if unit not in units:
+            raise GaitError(f"{self.path}: {col.where()}: unknown unit [{col.unit}]; expected "
+                            f"one of {allowed}")
+        return col, self.data[:, col.index]
+
+    def check_bound(self, col: Column, values_si: np.ndarray, bound: float, unit: str) -> None:
+        """Refuse values beyond a physical bound (a unit or column mix-up)."""
+        over = np.flatnonzero(np.abs(values_si) > bound)
+        if over.size:
+            i = int(over[0])
+            raise GaitError(f"{self.path}: line {self.row_lines[i]}, {col.where()}: "
+                            f"{self.data[i, col.index]:g} is beyond {bound:g} {unit}; check "
+                            "the unit in the header and the column order")
+
+
+def _unit_labels(units: dict) -> list[str]:
+    return [{"n": "N", "kn": "kN", "%bw": "%BW", "bw": "BW"}.get(u, u) for u in units]
+
+
+def read_csv_table(path: str | os.PathLike, what: str = "gait CSV") -> CsvTable:
+    """Parse a comma-separated table with ``# key: value`` lines before its header.
+
+    Every header cell reads ``name [unit]``; rows must have as many numbers as
+    the header has cells.  Lines starting with ``#`` after the header and
+    blank lines are skipped.
+    """
+    name = str(path)
+    lines = read_lines(path, what)
+    meta: dict[str, tuple[str, int]] = {}
+    header_at = None
+    for no, line in enumerate(lines, start=1):
+        stripped = line.strip()
+        if not stripped:
+            continue
+        if stripped.startswith("#"):
+            m = _META.match(stripped)
+            if m:
+                key = m.group(1).casefold()
+                if key in meta:
+                    raise GaitError(f"{name}: line {no}: '# {key}:' given twice (first on line "
+                                    f"{meta[key][1]}); keep one")
+                meta[key] = (m.group(2), no)
+            continue
+        header_at = no
+        break
+    if header_at is None:
+        raise GaitError(f"{name}: no header line; expected a line such as "
+                        f"'time [s],flexion [deg],...,Fz [N]' after the '#' lines ({CSV_DOC})")
+    columns = _parse_header(name, header_at, lines[header_at - 1])
+    rows, row_lines = [], []
+    for no in range(header_at + 1, len(lines) + 1):
+        line = lines[no - 1]
+        stripped = line.strip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        rows.append(_parse_row(name, no, line, columns))
+        row_lines.append(no)
+    if not rows:
+        raise GaitError(f"{name}: no data rows after the header on line {header_at}; "
+                        "add one row of numbers per sample")
+    return CsvTable(name, meta, columns, np.array(rows, dtype=float),
+                    np.array(row_lines, dtype=int))
+
+
+def _split(line: str) -> list[str]:
+    return next(csv.reader([line], skipinitialspace=True))
+
+
+def _parse_header(name: str, no: int, line: str) -> list[Column]:
+    cells = [c.strip() for c in _split(line)]
+    if len(cells) == 1 and ("\t" in line or ";" in line):
+        raise GaitError(f"{name}: line {no}: the header is not comma-separated; separate the "
+                        "columns with ',' (e.g. 'time [s],flexion [deg],...')")
+    columns: list[Column] = []
+    for i, cell in enumerate(cells):
+        m = _HEADER_CELL.match(cell)
+        if not m or not m.group("name"):
+            raise GaitError(f"{name}: line {no}, column {i + 1}: header cell '{cell}' is not "
+                            "'name [unit]'; write e.g. 'Fx [N]'")
+        key = " ".join(m.group("name").split()).casefold()
+        unit = m.group("unit")
+        col = Column(cell, key, unit.strip() if unit is not None else None, i)
+        twin = next((c for c in columns if c.key == key), None)
+        if twin is not None:
+            raise GaitError(f"{name}: line {no}: {col.where()} duplicates {twin.where()}; "
+                            "keep one column per quantity")
+        columns.append(col)
+    return columns
+
+
+def _parse_row(name: str, no: int, line: str, columns: list[Column]) -> list[float]:
+    cells = _split(line)
+    if cells and not cells[-1].strip() and len(cells) == len(columns) + 1:
+        cells = cells[:-1]  # a trailing comma, as spreadsheets write
+    if len(cells) != len(columns):
+        raise GaitError(f"{name}: line {no}: {len(cells)} values, expected {len(columns)} "
+                        f"(one per header column); fix the row")
+    values = []
+    for col, cell in zip(columns, cells, strict=True):
+        text = cell.strip()
+        try:
+            value = float(text)
+        except ValueError:
+            raise GaitError(f"{name}: line {no}, {col.where()}: '{text[:40]}' is not a "
+                            "number; write a decimal number with '.' as decimal point") from None
+        if not math.isfinite(value):
+            raise GaitError(f"{name}: line {no}, {col.where()}: {text} is not a finite "
+                            "number; fill or remove the gap")
+        values.append(value)
+    return values
+
+
+# -- quantities shared by the CSV readers -------------------------------------------
+
+
+def time_axis(table: CsvTable, period_s: float | None) -> tuple[np.ndarray, float, bool]:
+    """Sample times [s] of one cycle from a ``time [s|ms]`` or ``cycle [%]`` column.
+
+    Parameters
+    ----------
+    table : CsvTable
+    period_s : float or None
+        Cycle duration [s] if known (metadata), else inferred.
+
+    Returns
+    -------
+    t : numpy.ndarray, shape (n_rows,)
+        Times [s] from the first row (origin subtracted).
+    period_s : float
+        Cycle duration [s].
+    closing : bool
+        Whether the last row is the closing row at one period (to be dropped).
+    """
+    time_col, cycle_col = table.find("time"), table.find("cycle")
+    if time_col is not None and cycle_col is not None:
+        raise GaitError(f"{table.path}: both {time_col.where()} and {cycle_col.where()}; "
+                        "keep one of them")
+    if cycle_col is not None:
+        col, pct = table.require("cycle", {"%": 0.01}, "phase in % of the cycle")
+        if period_s is None:
+            raise GaitError(f"{table.path}: {col.where()} gives the phase in %, so the cycle "
+                            "duration is needed; add '# period_s: <seconds>'")
+        t = pct * 0.01 * period_s
+    else:
+        col, raw = table.require("time", TIME_UNITS, "sample times")
+        t = raw * TIME_UNITS[col.unit.casefold()]
+    step = np.diff(t)
+    bad = np.flatnonzero(step <= 0)
+    if bad.size:
+        i = int(bad[0]) + 1
+        kind = "repeats" if step[i - 1] == 0 else "goes back from"
+        raise GaitError(f"{table.path}: line {table.row_lines[i]}, {col.where()}: time "
+                        f"{kind} the previous row (line {table.row_lines[i - 1]}); times must "
+                        "increase strictly, sort the rows and remove duplicates")
+    t = t - t[0]
+    if t.size < 2:
+        raise GaitError(f"{table.path}: a single sample (line {table.row_lines[0]}); a cycle "
+                        "needs at least 4 samples")
+    if t[-1] > 1e5 or np.min(step) < 1e-9 * max(t[-1], 1e-300):
+        raise GaitError(f"{table.path}: {col.where()}: time steps from {np.min(step):g} to "
+                        f"{t[-1]:g} s are not a gait cycle; check the time unit")
+    median = float(np.median(step))
+    tol = 1e-6 * t[-1]
+    if period_s is None:
+        closing = _repeats_first_row(table)
+        period_s = float(t[-1]) if closing else float(t[-1] + median)
+        return t, period_s, closing
+    beyond = np.flatnonzero(t > period_s + tol)
+    if beyond.size:
+        i = int(beyond[0])
+        raise GaitError(f"{table.path}: line {table.row_lines[i]}, {col.where()}: "
+                        f"t = {t[i]:g} s lies beyond the period {period_s:g} s; the file "
+                        "must hold one cycle (remove the rows or correct '# period_s')")
+    return t, float(period_s), bool(abs(t[-1] - period_s) <= tol)
+
+
+def _repeats_first_row(table: CsvTable) -> bool:
+    rest = [c.index for c in table.columns if c.key not in ("time", "cycle")]
+    first, last = table.data[0, rest], table.data[-1, rest]
+    return table.data.shape[0] > 2 and bool(np.allclose(first, last, rtol=1e-9, atol=1e-12))
+
+
+def check_closing_row(table: CsvTable, values: np.ndarray, labels: list[Column]) -> None:
+    """A closing row (at one period) must repeat the first row."""
+    scale = np.maximum(np.ptp(values, axis=0), 1e-12)
+    diff = np.abs(values[-1] - values[0]) / scale
+    worst = int(np.argmax(diff))
+    if diff[worst] > 1e-6:
+        raise GaitError(f"{table.path}: line {table.row_lines[-1]}: the row at t = period "
+                        f"(closing row) must repeat the first row (line {table.row_lines[0]}) "
+                        f"but {labels[worst].where()} differs; remove the row or make it equal")
+
+
+def angles_from_table(table: CsvTable, required: bool = True) -> np.ndarray | None:
+    """Flexion, adduction, rotation columns → (n, 3) [rad]; None if absent and optional."""
+    present = [table.find(k) is not None for k in ANGLE_NAMES]
+    if not any(present) and not required:
+        return None
+    out = np.empty((table.data.shape[0], 3))
+    degree_columns = []
+    for j, key in enumerate(ANGLE_NAMES):
+        col, raw = table.require(key, ANGLE_UNITS, f"{key} angle, hipdyn Z-X'-Y'' sequence")
+        unit = col.unit.casefold()
+        out[:, j] = raw * ANGLE_UNITS[unit]
+        table.check_bound(col, out[:, j], MAX_ABS_ANGLE_RAD, "rad")
+        if unit == "deg":
+            degree_columns.append(raw)
+    if degree_columns:
+        warn_if_radian_like(np.column_stack(degree_columns), f"{table.path}: angle columns")
+    return out
+
+
+def warn_if_radian_like(values_deg: np.ndarray, where: str) -> None:
+    """Warn when angles declared in degrees are so small they look like radians."""
+    peak = float(np.max(np.abs(values_deg))) if values_deg.size else 0.0
+    if 0.0 < peak < RADIAN_LOOKALIKE_DEG:
+        log.warning("%s are declared in degrees but never exceed %.3g°, which looks like "
+                    "radians; if they are radians, declare them so ([rad] or inDegrees=no)",
+                    where, peak)
+
+
+def resolve_body_mass(table: CsvTable, body_mass_kg: float | None) -> float | None:
+    """Body mass [kg]: the caller's value wins over ``# body_mass_kg`` (with a warning)."""
+    in_file = table.meta_float("body_mass_kg")
+    if in_file is None and table.meta_float("body_weight_n") is not None:
+        in_file = table.meta_float("body_weight_n") / STANDARD_GRAVITY_M_PER_S2
+    if body_mass_kg is None:
+        if in_file is not None:
+            body_weight_N(in_file, table.path)
+        return in_file
+    body_weight_N(body_mass_kg, table.path)
+    if in_file is not None and abs(in_file - body_mass_kg) > 1e-6 * body_mass_kg:
+        log.warning("%s: the file gives a body mass of %g kg; using %g kg as asked", table.path,
+                    in_file, body_mass_kg)
+    return float(body_mass_kg)
+
+
+def forces_from_table(table: CsvTable, body_mass_kg: float | None, what: str) -> np.ndarray:
+    """Fx, Fy, Fz columns → (n, 3) [N]; %BW and BW need ``body_mass_kg`` [kg]."""
+    out = np.empty((table.data.shape[0], 3))
+    for j, key in enumerate(FORCE_COLUMNS):
+        col, raw = table.require(key, FORCE_UNITS, what)
+        unit = col.unit.casefold()
+        if FORCE_UNITS[unit] is None:
+            if body_mass_kg is None:
+                raise GaitError(f"{table.path}: {col.where()} is in body weights, so the body "
+                                "mass is needed; add '# body_mass_kg: <kg>' or pass "
+                                "--body-mass KG")
+            factor = body_weight_N(body_mass_kg, table.path) * (0.01 if unit == "%bw" else 1.0)
+        else:
+            factor = FORCE_UNITS[unit]
+        out[:, j] = raw * factor
+        table.check_bound(col, out[:, j], MAX_ABS_FORCE_N, "N")
+    return out
+
+
+def cycle_from_table(table: CsvTable, angles: np.ndarray, force: np.ndarray, frame: str,
+                     period_s: float | None, body_mass_kg: float | None,
+                     default_name: str) -> GaitCycle:
+    """Build the cycle: time axis, closing row, name and source from the metadata."""
+    t, period, closing = time_axis(table, period_s)
+    values = np.hstack([angles, force])
+    if closing:
+        check_closing_row(table, values, _value_columns(table))
+        t, values = t[:-1], values[:-1]
+    if t.size < 4:
+        raise GaitError(f"{table.path}: {t.size} sample(s); a cycle needs at least 4 rows")
+    name = table.meta.get("name", (default_name, 0))[0] or default_name
+    source = table.meta.get("source", (str(table.path), 0))[0]
+    return GaitCycle(t, values[:, :3], values[:, 3:], period, frame, name, source,
+                     body_mass_kg, grid_points=int(min(max(1000, t.size), 20000)))
+
+
+def _value_columns(table: CsvTable) -> list[Column]:
+    return [table.find(k) or Column(k, k, None, -1) for k in (*ANGLE_NAMES, *FORCE_COLUMNS)]
+
+
+# -- the hipdyn schema ----------------------------------------------------------------
+
+
+def read_hipdyn_csv(path: str | os.PathLike, *, period_s: float | None = None,
+                    body_mass_kg: float | None = None) -> GaitCycle:
+    """Read one gait cycle in the hipdyn CSV schema (module docstring).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file.
+    period_s : float, optional
+        Run the cycle at this duration [s] (time axis stretched); default: the
+        file's own period.
+    body_mass_kg : float, optional
+        Patient mass [kg]; overrides ``# body_mass_kg`` (needed for %BW forces).
+
+    Returns
+    -------
+    GaitCycle
+    """
+    table = read_csv_table(path)
+    frame_meta = table.meta.get("force_frame")
+    if frame_meta is None:
+        found = ", ".join(f"'{k}'" for k in table.meta) or "none"
+        raise GaitError(f"{table.path}: no '# force_frame:' line (metadata keys found: {found});"
+                        f" add '# force_frame: pelvis' or '# force_frame: femur' above the "
+                        "header to state the frame of Fx, Fy, Fz")
+    frame = frame_meta[0].casefold()
+    if frame not in FORCE_FRAMES:
+        raise GaitError(f"{table.path}: line {frame_meta[1]}: force frame '{frame_meta[0]}' "
+                        f"unknown; expected one of {', '.join(FORCE_FRAMES)}")
+    mass = resolve_body_mass(table, body_mass_kg)
+    angles = angles_from_table(table)
+    force = forces_from_table(table, mass, f"hip contact force on the head, {frame} frame")
+    cycle = cycle_from_table(table, angles, force, frame, table.meta_float("period_s"), mass,
+                             Path(table.path).stem)
+    if period_s is not None and abs(period_s - cycle.period_s) > 1e-9 * cycle.period_s:
+        log.info("%s: cycle of %g s run at %g s", table.path, cycle.period_s, period_s)
+        cycle = cycle.with_period(period_s)
+    return cycle
+
+
+def write_hipdyn_csv(cycle: GaitCycle, path: str | os.PathLike, *, angle_unit: str = "deg",
+                     force_unit: str = "N", comment: str = "") -> Path:
+    """Write ``cycle``'s samples in the hipdyn CSV schema, atomically.
+
+    Parameters
+    ----------
+    cycle : GaitCycle
+    path : str or path-like
+        Target file (written to a temporary file in the same folder, then renamed).
+    angle_unit : {"deg", "rad"}
+    force_unit : {"N", "kN", "%BW"}
+        "%BW" needs ``cycle.body_mass_kg``.
+    comment : str
+        Free text written as ``#`` lines at the top (one per line of text).
+
+    Returns
+    -------
+    pathlib.Path
+        The written file.
+    """
+    if angle_unit not in ANGLE_UNITS:
+        raise GaitError(f"angle unit '{angle_unit}' unknown; use one of {list(ANGLE_UNITS)}")
+    if force_unit == "%BW":
+        if cycle.body_mass_kg is None:
+            raise GaitError(f"{path}: forces in %BW need the body mass; set it first "
+                            "(cycle.with_body_mass(kg)) or write them in N")
+        force = newton_to_percent_bw(cycle.force_N, cycle.body_mass_kg)
+    elif force_unit in ("N", "kN"):
+        force = cycle.force_N / FORCE_UNITS[force_unit.casefold()]
+    else:
+        raise GaitError(f"force unit '{force_unit}' unknown; use N, kN or %BW")
+    angles = cycle.angles_rad / ANGLE_UNITS[angle_unit]
+
+    def one_line(text: str) -> str:
+        return " ".join(str(text).split())
+
+    head = [f"# {one_line(c)}" for c in comment.splitlines()]
+    head.append("# hipdyn gait cycle, CSV schema in docs/gait_input.md")
+    head += [f"# name: {one_line(cycle.name)}", f"# source: {one_line(cycle.source)}",
+             f"# force_frame: {cycle.force_frame}", f"# period_s: {cycle.period_s:.12g}"]
+    if cycle.body_mass_kg is not None:
+        head.append(f"# body_mass_kg: {cycle.body_mass_kg:.12g}")
+    head.append(",".join(["time [s]", *(f"{a} [{angle_unit}]" for a in ANGLE_NAMES),
+                          *(f"{c} [{force_unit}]" for c in ("Fx", "Fy", "Fz"))]))
+    rows = np.column_stack([cycle.time_s, angles, force])
+    body = [",".join(f"{v:.10g}" for v in row) for row in rows]
+    return write_text_atomic(path, "\n".join(head + body) + "\n")
+
+
+def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` to ``path`` via a temporary file in the same folder and a rename."""
+    with atomic_target(path) as tmp:
+        tmp.write_text(text, encoding="utf-8", newline="\n")
+    return Path(path)
+
+
+@contextlib.contextmanager
+def atomic_target(path: str | os.PathLike):
+    """Yield a temporary path next to ``path``; on success rename it onto ``path``.
+
+    Readers of ``path`` never see a half-written file; on failure the temporary
+    file is removed.  The file gets the usual permissions (0666 minus umask).
+    """
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    try:
+        fd, name = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=target.suffix)
+        os.close(fd)
+    except OSError as exc:
+        raise GaitError(f"{target}: cannot write there ({exc.strerror or exc}); check that "
+                        "the folder exists and is writable") from None
+    tmp = Path(name)
+    try:
+        yield tmp
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise GaitError(f"{target}: cannot write the file ({exc.strerror or exc})") from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
