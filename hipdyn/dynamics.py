@@ -37,18 +37,57 @@ from __future__ import annotations
 import math
 
 import numba
-import numpy as np
 
 from hipdyn.contact.laws import friction_coefficient, normal_force
 from hipdyn.layout import (
-    A_EVENTS, A_IMPULSE, A_MAX_PEN, A_MAX_SLIP, A_PEAK_FN, A_PEAK_FT, A_SLIDE, A_TIME,
-    M_FN_PREV, M_INCONTACT, M_SLIP_PREV, M_VIMPACT, P_AV0, P_AV1, P_CHI, P_CLEAR, P_COM,
-    P_DTGRID, P_ESTAR, P_FFRAME, P_FRIC, P_GRAV, P_K, P_MASS, P_MAX_PEN, P_MUK, P_MUS,
-    P_PERIOD, P_PEXP, P_RHEAD, P_RSTAR, P_TV0, P_VEPS, P_VFLOOR, P_VS, P_WEAR_ON, P_WORN,
-    N_COLUMNS, OBS_PENETRATION, S_CEFF, S_DELTA, S_DELTA_DOT, S_FN, S_MU, S_NORM_E, S_SLIP,
-    TIMESERIES_COLUMNS, new_scratch,
+    A_EVENTS,
+    A_IMPULSE,
+    A_MAX_PEN,
+    A_MAX_SLIP,
+    A_PEAK_FN,
+    A_PEAK_FT,
+    A_SLIDE,
+    A_TIME,
+    M_FN_PREV,
+    M_INCONTACT,
+    M_SLIP_PREV,
+    M_VIMPACT,
+    OBS_PENETRATION,
+    P_AV0,
+    P_AV1,
+    P_CHI,
+    P_CLEAR,
+    P_COM,
+    P_DTGRID,
+    P_ESTAR,
+    P_FFRAME,
+    P_FRIC,
+    P_GRAV,
+    P_K,
+    P_MASS,
+    P_MAX_PEN,
+    P_MUK,
+    P_MUS,
+    P_PERIOD,
+    P_PEXP,
+    P_RHEAD,
+    P_RSTAR,
+    P_TV0,
+    P_VEPS,
+    P_VFLOOR,
+    P_VS,
+    P_WEAR_ON,
+    P_WORN,
+    S_CEFF,
+    S_DELTA,
+    S_DELTA_DOT,
+    S_FN,
+    S_MU,
+    S_NORM_E,
+    S_SLIP,
 )
 from hipdyn.wear.archard import archard_step
+
 
 @numba.njit(cache=True)
 def gait_channels(t, period, dt, coef, val, d1, d2):
@@ -262,16 +301,20 @@ def quat_from_matrix(r, out):
     tr = r[0, 0] + r[1, 1] + r[2, 2]
     if tr > 0.0:
         s = math.sqrt(tr + 1.0) * 2.0
-        w, x, y, z = 0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s
+        w, x = 0.25 * s, (r[2, 1] - r[1, 2]) / s
+        y, z = (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s
     elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
         s = math.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2]) * 2.0
-        w, x, y, z = (r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s
+        w, x = (r[2, 1] - r[1, 2]) / s, 0.25 * s
+        y, z = (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s
     elif r[1, 1] > r[2, 2]:
         s = math.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2]) * 2.0
-        w, x, y, z = (r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s
+        w, x = (r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s
+        y, z = 0.25 * s, (r[1, 2] + r[2, 1]) / s
     else:
         s = math.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1]) * 2.0
-        w, x, y, z = (r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s
+        w, x = (r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s
+        y, z = (r[1, 2] + r[2, 1]) / s, 0.25 * s
     if w < 0.0:
         w, x, y, z = -w, -x, -y, -z
     out[0], out[1], out[2], out[3] = w, x, y, z

@@ -12,6 +12,7 @@ state, so nothing but the depths and the history must be carried over).
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import time
@@ -27,8 +28,15 @@ from hipdyn.layout import TIMESERIES_COLUMNS
 from hipdyn.mesh import cup_axis, write_ply
 from hipdyn.params import Case, case_from_dict
 from hipdyn.results import (
-    STATE_COMPLETE, STATE_FAILED, STATE_RUNNING, read_state, set_state, write_json_atomic,
-    write_npz_atomic, write_parquet_atomic, write_text_atomic,
+    STATE_COMPLETE,
+    STATE_FAILED,
+    STATE_RUNNING,
+    read_state,
+    set_state,
+    write_json_atomic,
+    write_npz_atomic,
+    write_parquet_atomic,
+    write_text_atomic,
 )
 from hipdyn.simulate import CycleResult, Simulation
 from hipdyn.wear.archard import PRESSURE_MODES
@@ -106,15 +114,14 @@ class CaseRunner:
         arrays = {
             "update": np.array(st.update), "mc_done": np.array(st.mc_done),
             "head_depth_m": self.head.depth_m, "cup_depth_m": self.cup.depth_m,
-            "history_json": np.array(_dumps(st.history)), "totals_json": np.array(_dumps(st.totals)),
+            "history_json": np.array(json.dumps(st.history)),
+            "totals_json": np.array(json.dumps(st.totals)),
         }
         if st.first_rows is not None:
             arrays["first_rows"] = st.first_rows
         write_npz_atomic(self.out / "checkpoint.npz", **arrays)
 
     def _restore(self) -> RunState:
-        import json
-
         path = self.out / "checkpoint.npz"
         if not path.is_file():
             raise ResultsError(f"{self.out}: nothing to resume (no checkpoint.npz); "
@@ -123,7 +130,7 @@ class CaseRunner:
             st = RunState(update=int(z["update"]), mc_done=float(z["mc_done"]),
                           history=json.loads(str(z["history_json"])),
                           totals=json.loads(str(z["totals_json"])),
-                          first_rows=z["first_rows"] if "first_rows" in z else None)
+                          first_rows=z.get("first_rows"))
             self.head.depth_m = z["head_depth_m"].copy()
             self.cup.depth_m = z["cup_depth_m"].copy()
         return st
@@ -249,7 +256,8 @@ class CaseRunner:
                 float(inc_head @ h.areas_m2) * CYCLES_PER_MC * M3_TO_MM3,
             "volumetric_rate_cup_mm3_per_Mc":
                 float(inc_cup @ c.areas_m2) * CYCLES_PER_MC * M3_TO_MM3,
-            "linear_rate_head_um_per_Mc": float(inc_head.max(initial=0)) * CYCLES_PER_MC * M_TO_UM,
+            "linear_rate_head_um_per_Mc": float(inc_head.max(initial=0)) * CYCLES_PER_MC
+            * M_TO_UM,
             "linear_rate_cup_um_per_Mc": float(inc_cup.max(initial=0)) * CYCLES_PER_MC * M_TO_UM,
             "sliding_distance_mm_per_cycle":
                 float(np.mean([m.stats["sliding_distance_m"] for m in measured])) * 1e3,
@@ -309,7 +317,8 @@ class CaseRunner:
             })
             for surf in (h, c):
                 self._write_wear(surf, mc)
-            write_text_atomic(out / "wear_history.csv", pd.DataFrame(st.history).to_csv(index=False))
+            history = pd.DataFrame(st.history).to_csv(index=False)
+            write_text_atomic(out / "wear_history.csv", history)
         summary["warnings"] = case_warnings(case)
         write_json_atomic(out / "summary.json", summary)
         set_state(out, STATE_COMPLETE, updates=st.update)
@@ -330,12 +339,6 @@ class CaseRunner:
                    "wear_rate_um_per_Mc": rate * M_TO_UM})
 
 
-def _dumps(obj) -> str:
-    import json
-
-    return json.dumps(obj)
-
-
 def _version() -> str:
     from hipdyn import __version__
 
@@ -353,7 +356,8 @@ def _stack_rows(results: list[CycleResult], update: int) -> np.ndarray:
 def _track_metrics(frame, case: Case) -> dict:
     """Length and angular extent of the contact tracks over the measured cycle(s)."""
     out = {}
-    for name, radius in (("head", case.geometry.head_radius_m), ("cup", case.geometry.cup_radius_m)):
+    g = case.geometry
+    for name, radius in (("head", g.head_radius_m), ("cup", g.cup_radius_m)):
         u = frame[[f"contact_dir_{name}_{a}" for a in "xyz"]].to_numpy()
         if len(u) < 2:
             continue

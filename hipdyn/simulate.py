@@ -26,11 +26,47 @@ from hipdyn.errors import NonPhysicalStateError
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.integrate import RKF45, STATUS_OBSERVER, check_status, integrate, integrate_compiled
 from hipdyn.layout import (
-    A_EVENTS, A_IMPULSE, A_MAX_PEN, A_MAX_SLIP, A_PEAK_FN, A_PEAK_FT, A_SIZE, A_SLIDE,
-    M_SIZE, N_COLUMNS, OBS_PENETRATION, P_AV0, P_AV1, P_CHI, P_CLEAR, P_COM, P_DTGRID,
-    P_ESTAR, P_FFRAME, P_FRIC, P_GRAV, P_K, P_MASS, P_MAX_PEN, P_MUK, P_MUS, P_PERIOD,
-    P_PEXP, P_PRESSURE_MODE, P_RHEAD, P_RSTAR, P_SIZE, P_TV0, P_VEPS, P_VFLOOR, P_VS,
-    P_WEAR_K, P_WEAR_ON, P_WORN, TIMESERIES_COLUMNS, new_scratch,
+    A_EVENTS,
+    A_IMPULSE,
+    A_MAX_PEN,
+    A_MAX_SLIP,
+    A_PEAK_FN,
+    A_PEAK_FT,
+    A_SIZE,
+    A_SLIDE,
+    M_SIZE,
+    N_COLUMNS,
+    OBS_PENETRATION,
+    P_AV0,
+    P_AV1,
+    P_CHI,
+    P_CLEAR,
+    P_COM,
+    P_DTGRID,
+    P_ESTAR,
+    P_FFRAME,
+    P_FRIC,
+    P_GRAV,
+    P_K,
+    P_MASS,
+    P_MAX_PEN,
+    P_MUK,
+    P_MUS,
+    P_PERIOD,
+    P_PEXP,
+    P_PRESSURE_MODE,
+    P_RHEAD,
+    P_RSTAR,
+    P_SIZE,
+    P_TV0,
+    P_VEPS,
+    P_VFLOOR,
+    P_VS,
+    P_WEAR_K,
+    P_WEAR_ON,
+    P_WORN,
+    TIMESERIES_COLUMNS,
+    new_scratch,
 )
 from hipdyn.model import HipModel
 from hipdyn.params import Case
@@ -197,14 +233,15 @@ class Simulation:
         return (self.P, self.coef, self.grids[0], self.grids[1], self.mem, self.acc, rows,
                 self.wear, self.scratch)
 
-    def output_times(self) -> np.ndarray:
-        period = self.gait.period_s
-        n = max(1, int(round(period / self.case.integrator.output_interval_s)))
-        return self.t + period * np.arange(1, n + 1) / n
+    def output_times(self, duration_s: float | None = None) -> np.ndarray:
+        """Output times over the next ``duration_s`` (default one gait period)."""
+        span = self.gait.period_s if duration_s is None else duration_s
+        n = max(1, round(span / self.case.integrator.output_interval_s))
+        return self.t + span * np.arange(1, n + 1) / n
 
-    def run_cycle(self) -> CycleResult:
-        """Integrate one gait period from the current state."""
-        t_out = self.output_times()
+    def run_cycle(self, duration_s: float | None = None) -> CycleResult:
+        """Integrate one gait period (or ``duration_s``) from the current state."""
+        t_out = self.output_times(duration_s)
         rows = np.zeros((t_out.size, N_COLUMNS))
         self.acc[:] = 0.0
         for k in (1, 8):
@@ -282,8 +319,9 @@ class Simulation:
 
     # -- the KKT reference path ---------------------------------------------------------
 
-    def run_cycle_kkt(self, baumgarte=(5.0, 5.0)) -> CycleResult:
-        """One gait period on the full Pinocchio model (Python, slow; reference).
+    def run_cycle_kkt(self, duration_s: float | None = None,
+                      baumgarte=(5.0, 5.0)) -> CycleResult:
+        """One gait period (or ``duration_s``) on the full Pinocchio model (Python; reference).
 
         State ``[q (6), v (6)]`` with the rotations driven by Φ = q_rot − θ(t).
         Returns the same :class:`CycleResult` as :meth:`run_cycle`; the last
@@ -323,7 +361,7 @@ class Simulation:
 
         gait_channels(self.t, P[P_PERIOD], P[P_DTGRID], self.coef, val, d1, d2)
         y = np.concatenate([self.y[:3], val[:3], self.y[3:], d1[:3]])
-        t_out = self.output_times()
+        t_out = self.output_times(duration_s)
         rows = np.zeros((t_out.size, N_COLUMNS))
         self.acc[:] = 0.0
         counters = np.zeros(3, dtype=np.int64)

@@ -107,7 +107,7 @@ class WornSurface:
         return d["bvh"]
 
     def _lookup_grid(self) -> np.ndarray:
-        n_lat = int(round(180.0 / LOOKUP_RESOLUTION_DEG))
+        n_lat = round(180.0 / LOOKUP_RESOLUTION_DEG)
         n_lon = 2 * n_lat
         grid = np.zeros((n_lat + 1, n_lon + 1))
         worn = self.depth_m > 0

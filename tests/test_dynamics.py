@@ -1,0 +1,157 @@
+"""Equations of motion: closed forms, conservation, KKT path = reduced path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from hipdyn.contact.laws import HertzContact
+from hipdyn.dynamics import gait_channels, prescribed_motion
+from hipdyn.gait import GaitCycle
+from hipdyn.layout import new_scratch
+from hipdyn.params import Case
+from hipdyn.simulate import Simulation, timeseries_frame
+
+FRICTIONLESS = {"friction": {"law": "none"}}
+
+
+def constant_load(force_n: float, period_s: float = 0.2, angles_deg=(0.0, 0.0, 0.0)) -> GaitCycle:
+    t = np.linspace(0, period_s, 8, endpoint=False)
+    force = np.tile([0.0, -force_n, 0.0], (8, 1))
+    angles = np.tile(np.deg2rad(angles_deg), (8, 1))
+    return GaitCycle(t, angles, force, period_s, "pelvis", "constant load")
+
+
+def test_compiled_gait_matches_python(iso_gait):
+    coef, dt = iso_gait.spline_table()
+    val, d1, d2 = np.zeros(6), np.zeros(6), np.zeros(6)
+    for t in (0.0, 0.123, 0.5, 0.999, 1.37):
+        gait_channels(t, iso_gait.period_s, dt, coef, val, d1, d2)
+        ang, rate, acc, force = iso_gait.evaluate(t)
+        assert np.allclose(val, np.r_[ang, force], rtol=1e-12, atol=1e-9)
+        assert np.allclose(d1[:3], rate, rtol=1e-10, atol=1e-12)
+        assert np.allclose(d2[:3], acc, rtol=1e-9, atol=1e-9)
+
+
+def test_prescribed_rotation_and_angular_velocity(iso_gait):
+    """R against scipy's intrinsic ZXY; ω and α against finite differences of R."""
+    case = Case()
+    sim = Simulation(case, iso_gait)
+    s = new_scratch()
+    h = 1e-6
+    for t in (0.05, 0.3, 0.62, 0.9):
+        prescribed_motion(t, sim.P, sim.coef, s)
+        r = s[0].copy()
+        omega, alpha = s[1].copy(), s[2].copy()
+        assert np.allclose(r, iso_gait.rotation(t).as_matrix()[0], atol=1e-12)
+        rots = iso_gait.rotation(np.array([t - h, t + h]))
+        w_fd = (rots[1] * rots[0].inv()).as_rotvec() / (2 * h)
+        assert np.allclose(omega, w_fd, rtol=1e-6, atol=1e-8)
+        prescribed_motion(t + h, sim.P, sim.coef, s)
+        w_plus = s[1].copy()
+        prescribed_motion(t - h, sim.P, sim.coef, s)
+        assert np.allclose(alpha, (w_plus - s[1]) / (2 * h), rtol=1e-4, atol=1e-4)
+        # femur anterior axis after pure flexion check is in the gait tests; here: orthonormal
+        assert np.allclose(r @ r.T, np.eye(3), atol=1e-14)
+        assert Rotation.from_matrix(r).magnitude() < np.pi
+
+
+def test_static_hertz_penetration_patch_and_pressure():
+    """Constant 2 kN load, no motion: settles at (F/K)^(2/3), a and p0 of Hertz (0.5 %)."""
+    force = 2000.0
+    case = Case().replace(friction={"law": "none"}, body={"gravity_m_per_s2": [0, 0, 0]},
+                          gait={"period_s": 0.2})
+    sim = Simulation(case, constant_load(force))
+    res = sim.run_cycle()
+    last = timeseries_frame(res.rows).iloc[-1]
+    hertz = HertzContact.from_case(case)
+    assert last.penetration_um * 1e-6 == pytest.approx(float(hertz.penetration(force)), rel=5e-3)
+    assert last.contact_force_N == pytest.approx(force, rel=5e-3)
+    assert last.contact_radius_mm * 1e-3 == pytest.approx(float(hertz.contact_radius(force)),
+                                                          rel=5e-3)
+    assert last.contact_pressure_MPa * 1e6 == pytest.approx(float(hertz.peak_pressure(force)),
+                                                            rel=5e-3)
+
+
+def test_energy_conserved_without_dissipation():
+    """No damping, no friction, constant load: E = T + (2/5)Kδ^2.5 − F·e drifts < 1e-6.
+
+    Relative to the mechanical energy of the oscillation, T + (2/5)Kδ^2.5 (the
+    load potential −F·e has an arbitrary zero).  At the default tolerances the
+    drift is ~4e-5: the bound is met only by genuinely tight integration.
+    """
+    force = 2000.0
+    case = Case().replace(
+        friction={"law": "none"}, contact={"damping": "none"},
+        body={"gravity_m_per_s2": [0, 0, 0]}, gait={"period_s": 0.1},
+        integrator={"atol_position_m": 1e-14, "atol_velocity_m_per_s": 1e-10, "rtol": 1e-11,
+                    "output_interval_s": 1e-4})
+    sim = Simulation(case, constant_load(force, period_s=0.1))
+    hertz = HertzContact.from_case(case)
+    c = case.geometry.radial_clearance_m
+    # in contact near equilibrium, with a normal and a tangential velocity perturbation
+    sim.y[:] = [0.0, c + float(hertz.penetration(force)), 0.0, 3e-3, 2e-3, -1e-3]
+    res = sim.run_cycle()
+    df = timeseries_frame(res.rows)
+    assert (df.penetration_um > 0).all(), "the head stays in contact"
+    v = df[[f"head_velocity_{a}_mm_s" for a in "xyz"]].to_numpy() * 1e-3
+    kinetic = 0.5 * case.body.mass_kg * np.sum(v * v, axis=1)
+    delta = df.penetration_um.to_numpy() * 1e-6
+    elastic = 0.4 * hertz.stiffness * delta**2.5
+    energy = kinetic + elastic - force * df.head_centre_y_um.to_numpy() * 1e-6
+    scale = (kinetic + elastic).max()
+    assert kinetic.max() > 1e-7, "the perturbation really moves the head"
+    assert (energy.max() - energy.min()) / scale < 1e-6
+
+
+def test_iso_cycle_peak_force_and_sliding_distance(iso_gait):
+    sim = Simulation(Case().replace(**FRICTIONLESS), iso_gait)
+    sim.run_cycle()
+    res = sim.run_cycle()
+    assert res.stats["peak_contact_force_N"] == pytest.approx(3000.0, rel=0.02)
+    assert 20e-3 <= res.stats["sliding_distance_m"] <= 30e-3
+
+
+def test_frictionless_contact_direction_follows_the_load(iso_gait):
+    """A load fixed in the femur rotates with it; the contact normal must follow."""
+    t = iso_gait.time_s
+    force = np.tile([0.0, -1.0, 0.0], (len(t), 1)) * np.linalg.norm(iso_gait.force_N, axis=1)[
+        :, None]
+    rotating = GaitCycle(t, iso_gait.angles_rad, force, iso_gait.period_s, "femur", "rotating")
+    sim = Simulation(Case().replace(**FRICTIONLESS), rotating)
+    sim.run_cycle()
+    df = timeseries_frame(sim.run_cycle().rows)
+    n = df[[f"contact_dir_cup_{a}" for a in "xyz"]].to_numpy()
+    load = df[[f"load_{a}_N" for a in "xyz"]].to_numpy()
+    u = -load / np.linalg.norm(load, axis=1, keepdims=True)
+    angle = np.degrees(np.arccos(np.clip(np.sum(n * u, axis=1), -1, 1)))
+    # the frictionless head swings tangentially (nothing damps that mode): a few
+    # tenths of a degree about the load line, most at the 300 N swing load
+    assert angle.max() < 1.0
+    assert np.median(angle) < 0.3
+    heavy = np.linalg.norm(load, axis=1) > 1000
+    assert angle[heavy].max() < 0.5
+    # and the direction really moved: the test is not trivially satisfied
+    assert np.degrees(np.arccos(np.clip(u @ u[0], -1, 1))).max() > 20
+
+
+@pytest.mark.slow
+def test_kkt_path_equals_reduced_path(iso_gait):
+    """Full Pinocchio KKT (12 states, Baumgarte) and reduced ODE: same head path (1 nm)."""
+    case = Case().replace(**FRICTIONLESS)
+    reduced = Simulation(case, iso_gait).run_cycle()
+    kkt = Simulation(case, iso_gait).run_cycle_kkt()
+    diff_nm = np.abs(reduced.rows[:, 5:8] - kkt.rows[:, 5:8]).max() * 1e3
+    assert diff_nm < 1.0
+    assert np.isfinite(kkt.stats["constraint_moment_Nm"]).all()
+
+
+def test_kkt_equals_reduced_with_friction_short_window(iso_gait):
+    """Stribeck friction (stiff near zero slip): both paths agree over the first 50 ms."""
+    case = Case().replace(integrator={"output_interval_s": 1e-3})
+    a = Simulation(case, iso_gait).run_cycle(duration_s=0.05)
+    b = Simulation(case, iso_gait).run_cycle_kkt(duration_s=0.05)
+    assert np.abs(a.rows[:, 5:8] - b.rows[:, 5:8]).max() * 1e3 < 1.0
+    assert np.abs(a.rows[:, 5:8]).max() > 40.0, "the head centre actually reached the wall"
+    assert b.stats["peak_friction_force_N"] > 10.0
