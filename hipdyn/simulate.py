@@ -156,8 +156,25 @@ def parameter_vector(case: Case, model: HipModel, gait: GaitCycle, worn: bool,
     p[P_WEAR_ON] = 1.0 if wear_on else 0.0
     p[P_WEAR_K] = case.material.wear_factor_m2_per_N
     p[P_PRESSURE_MODE] = pressure_mode
-    p[P_MAX_PEN] = MAX_PENETRATION_FRACTION * case.geometry.radial_clearance_m
+    p[P_MAX_PEN] = max_penetration_m(case)
     return p
+
+
+def max_penetration_m(case: Case) -> float:
+    """Penetration beyond which the state is declared non-physical.
+
+    Half the radial clearance for hard-on-hard couples (Hertz δ is a few µm).
+    A polyethylene liner under Hertz theory sinks by the order of the clearance
+    itself: that is the known failure of Hertz for soft liners (reported as a
+    warning), not a diverging integration, so there the bound is geometric
+    (a fifth of the head radius).
+    """
+    from hipdyn.couples import COUPLES
+
+    couple = COUPLES.get(case.material.couple)
+    if couple is not None and not couple.hertz_adequate:
+        return 0.2 * case.geometry.head_radius_m
+    return MAX_PENETRATION_FRACTION * case.geometry.radial_clearance_m
 
 
 class Simulation:
@@ -244,7 +261,7 @@ class Simulation:
         t_out = self.output_times(duration_s)
         rows = np.zeros((t_out.size, N_COLUMNS))
         self.acc[:] = 0.0
-        for k in (1, 8):
+        for k in (1, 9):
             self.wear[k][:] = 0.0
         counters = np.zeros(3, dtype=np.int64)
         ctx = self.context(rows)
@@ -269,7 +286,7 @@ class Simulation:
         steps = max(steps_per_cycle // n_out, 1) * n_out
         rows = np.zeros((n_out, N_COLUMNS))
         self.acc[:] = 0.0
-        for k in (1, 8):
+        for k in (1, 9):
             self.wear[k][:] = 0.0
         saved = self.P.copy()
         # equilibrium: no damping, no friction
@@ -288,7 +305,7 @@ class Simulation:
         phase = (t % self.gait.period_s) / self.gait.period_s * 100
         if status == STATUS_OBSERVER + OBS_PENETRATION:
             raise NonPhysicalStateError(
-                f"penetration exceeded {MAX_PENETRATION_FRACTION:.0%} of the radial clearance "
+                f"penetration exceeded {max_penetration_m(self.case) * 1e6:.1f} µm "
                 f"at t = {t:.6f} s ({phase:.1f} % of the cycle); head centre = "
                 f"{np.array2string(self.y[:3] * 1e6, precision=3)} µm. The load is too large "
                 "for this clearance and stiffness: check the load units (N vs %BW) and the "
@@ -314,7 +331,7 @@ class Simulation:
                       "steps_rejected": int(counters[2])},
             wall_time_s=wall,
             head_dh_m=self.wear[1].copy() if self.wear_on else None,
-            cup_dh_m=self.wear[8].copy() if self.wear_on else None,
+            cup_dh_m=self.wear[9].copy() if self.wear_on else None,
         )
 
     # -- the KKT reference path ---------------------------------------------------------

@@ -5,8 +5,9 @@ gets ``Δh = k · p(ρ) · |v_T(node)| · Δt`` (PHYSICS.md §5), where
 
 * ρ is the chord distance from the node to the contact centre
   ``Q = R_head n`` (the patch is a few degrees wide, chord = arc to 1e-3),
-* ``p(ρ) = p0 √(1 − ρ²/a²)`` (pressure mode 0, Hertz ellipsoid), or the mean
-  ``F/(πa²)`` (mode 1) or the peak ``p0`` (mode 2) over the patch,
+* ``p(ρ) = p0 √(1 − ρ²/a²)`` (pressure mode 0, Hertz ellipsoid, with p0 set so
+  that the patch nodes carry exactly F_N: volume-consistent at any resolution),
+  or the mean ``F/(πa²)`` (mode 1) or the peak ``p0`` (mode 2) over the patch,
 * ``v_T(node)`` is the tangential velocity of the head surface relative to the
   (fixed) cup at the node: ``v = ė + ω × (R_head u)``, minus its normal part.
 
@@ -19,7 +20,7 @@ the patch.
 ``wear`` tuple layout (built by :func:`hipdyn.wear.surface.wear_context`), per
 surface (head first, then cup)::
 
-    nodes (n, 3) unit vectors, dh (n,) accumulated depth [m],
+    nodes (n, 3) unit vectors, dh (n,) accumulated depth [m], areas (n,) [m²],
     cell_centres (c, 3), cell_cos (c,), cell_sin (c,), cell_start (c + 1,) int64,
     cell_members (n,) int64
 """
@@ -37,14 +38,41 @@ PRESSURE_MODES = {"hertz": 0, "mean": 1, "peak": 2}
 
 
 @numba.njit(cache=True)
-def _surface_step(nodes, dh, centres, ccos, csin, start, members, nx, ny, nz,
-                  vx, vy, vz, wx, wy, wz, rh, a, p0, mode, k, dt):
+def _patch_weight(nodes, areas, centres, ccos, csin, start, members, nx, ny, nz, cos_b,
+                  sin_b, inv_a2, rh2):
+    """Σ A_i √(1 − ρ_i²/a²) over the nodes in the patch (the discrete Hertz integral)."""
+    total = 0.0
+    for c in range(centres.shape[0]):
+        d = centres[c, 0] * nx + centres[c, 1] * ny + centres[c, 2] * nz
+        if d < cos_b * ccos[c] - sin_b * csin[c]:
+            continue
+        for m in range(start[c], start[c + 1]):
+            i = members[m]
+            cos_un = nodes[i, 0] * nx + nodes[i, 1] * ny + nodes[i, 2] * nz
+            s = 1.0 - 2.0 * rh2 * (1.0 - cos_un) * inv_a2
+            if s > 0.0:
+                total += areas[i] * math.sqrt(s)
+    return total
+
+
+@numba.njit(cache=True)
+def _surface_step(nodes, dh, areas, centres, ccos, csin, start, members, nx, ny, nz,
+                  vx, vy, vz, wx, wy, wz, rh, a, fn, mode, k, dt):
     """One surface: nodes, contact direction n, centre velocity v and ω in its own frame."""
     cos_b = 1.0 - 0.5 * (a / rh) ** 2
     sin_b = math.sqrt(max(0.0, 1.0 - cos_b * cos_b))
     inv_a2 = 1.0 / (a * a)
     rh2 = rh * rh
+    p0 = 3.0 * fn / (2.0 * math.pi * a * a)
     p_mean = p0 * 2.0 / 3.0
+    if mode == 0:
+        # Scale the ellipsoid so that the nodes carry exactly F_N: then the worn
+        # volume obeys V = k ∫F ds at any mesh resolution (p0 in the continuum).
+        total = _patch_weight(nodes, areas, centres, ccos, csin, start, members, nx, ny, nz,
+                              cos_b, sin_b, inv_a2, rh2)
+        if total <= 0.0:
+            return
+        p0 = fn / total
     for c in range(centres.shape[0]):
         d = centres[c, 0] * nx + centres[c, 1] * ny + centres[c, 2] * nz
         # visit the cell if angle(centre, n) <= beta + cell radius
@@ -84,7 +112,6 @@ def archard_step(y, P, scratch, wear, dt):
     if fn <= 0.0:
         return
     a = (3.0 * fn * P[P_RSTAR] / (4.0 * P[P_ESTAR])) ** (1.0 / 3.0)
-    p0 = 3.0 * fn / (2.0 * math.pi * a * a)
     mode = int(P[P_PRESSURE_MODE])
     k = P[P_WEAR_K]
     rh = P[P_RHEAD]
@@ -96,11 +123,11 @@ def archard_step(y, P, scratch, wear, dt):
         h[3 * j] = r[0, 0] * x + r[1, 0] * yy + r[2, 0] * z
         h[3 * j + 1] = r[0, 1] * x + r[1, 1] * yy + r[2, 1] * z
         h[3 * j + 2] = r[0, 2] * x + r[1, 2] * yy + r[2, 2] * z
-    _surface_step(wear[0], wear[1], wear[2], wear[3], wear[4], wear[5], wear[6],
-                  h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8], rh, a, p0, mode, k, dt)
-    _surface_step(wear[7], wear[8], wear[9], wear[10], wear[11], wear[12], wear[13],
-                  nrm[0], nrm[1], nrm[2], y[3], y[4], y[5], om[0], om[1], om[2],
-                  rh, a, p0, mode, k, dt)
+    _surface_step(wear[0], wear[1], wear[2], wear[3], wear[4], wear[5], wear[6], wear[7],
+                  h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8], rh, a, fn, mode, k, dt)
+    _surface_step(wear[8], wear[9], wear[10], wear[11], wear[12], wear[13], wear[14],
+                  wear[15], nrm[0], nrm[1], nrm[2], y[3], y[4], y[5], om[0], om[1], om[2],
+                  rh, a, fn, mode, k, dt)
 
 
 def build_cells(nodes: np.ndarray, centres: np.ndarray):

@@ -142,7 +142,7 @@ class WornSurface:
         return grid
 
     def kernel_arrays(self, cell_level: int):
-        """The 7 arrays of this surface in the wear tuple (see hipdyn.wear.archard).
+        """The 8 arrays of this surface in the wear tuple (see hipdyn.wear.archard).
 
         The cells depend on the node directions only, never on the depth, so
         they are built once per surface.
@@ -152,7 +152,7 @@ class WornSurface:
             centres, _ = icosphere(cell_level)
             self._cells[key] = (centres, *build_cells(self.directions, centres))
         return (np.ascontiguousarray(self.directions), np.zeros(len(self.directions)),
-                *self._cells[key])
+                np.ascontiguousarray(self.areas_m2), *self._cells[key])
 
 
 def head_surface(radius_m: float, level: int) -> WornSurface:
@@ -171,6 +171,6 @@ def cup_surface(radius_m: float, axis: np.ndarray, half_angle_deg: float,
 
 def empty_wear_tuple():
     """A wear tuple with no nodes (wear accumulation off)."""
-    one = (np.zeros((0, 3)), np.zeros(0), np.zeros((0, 3)), np.zeros(0), np.zeros(0),
-           np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
+    one = (np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros((0, 3)), np.zeros(0),
+           np.zeros(0), np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64))
     return one + tuple(a.copy() for a in one)

@@ -1,0 +1,179 @@
+"""Archard wear: analytic slide, global identity, quasi-static cross-check, convergence."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hipdyn.contact.laws import HertzContact
+from hipdyn.couples import COUPLES
+from hipdyn.gait import iso14242_1
+from hipdyn.layout import P_SIZE, S_FN, new_scratch
+from hipdyn.params import Case
+from hipdyn.results import load_results
+from hipdyn.runner import run_case, surfaces_for
+from hipdyn.simulate import parameter_vector
+from hipdyn.wear.archard import archard_step
+
+
+def _slide(case: Case, force: float, omega: float, duration: float, steps: int):
+    """Drive the compiled Archard kernel through a uniform rotation about z."""
+    from hipdyn.model import HipModel
+
+    head, cup = surfaces_for(case)
+    wear = head.kernel_arrays(3) + cup.kernel_arrays(3)
+    p = parameter_vector(case, HipModel(), iso14242_1(samples=16), worn=False, wear_on=True)
+    assert p.size == P_SIZE
+    s = new_scratch()
+    s[1][:] = [0.0, 0.0, omega]
+    s[4][:] = [0.0, 1.0, 0.0]
+    s[7][S_FN] = force
+    y = np.zeros(6)
+    dt = duration / steps
+    for i in range(steps):
+        angle = omega * (i + 0.5) * dt - 0.5 * omega * duration
+        c, sn = np.cos(angle), np.sin(angle)
+        s[0][:] = [[c, -sn, 0], [sn, c, 0], [0, 0, 1]]
+        archard_step(y, p, s, wear, dt)
+    return head, cup, wear[1], wear[9]
+
+
+def test_archard_on_an_analytic_slide():
+    """Constant load, uniform sliding: depth = k ∫ p ds, volume = k F s on each surface."""
+    case = Case().replace(wear={"mesh_level": 6})
+    force, omega, duration = 2000.0, 2.0, 0.5          # rad/s, s: 1 rad of sliding
+    head, cup, dh_head, dh_cup = _slide(case, force, omega, duration, 5000)
+    k = case.material.wear_factor_m2_per_N
+    hertz = HertzContact.from_case(case)
+    a, p0 = float(hertz.contact_radius(force)), float(hertz.peak_pressure(force))
+    s = omega * case.geometry.head_radius_m * duration
+    # cup: the patch stays put, its centre node slides the whole distance under p0
+    centre = np.argmax(cup.directions @ [0, 1, 0])
+    assert dh_cup[centre] == pytest.approx(k * p0 * s, rel=0.01)
+    # head: a node on the track centre line sees the whole Hertz ellipse pass: k p0 π a / 2
+    on_track = (np.abs(head.directions[:, 2]) < 1e-3) & (np.abs(
+        np.arctan2(head.directions[:, 0], head.directions[:, 1])) < 0.3)
+    assert on_track.sum() > 5
+    assert dh_head[on_track].max() == pytest.approx(k * p0 * np.pi * a / 2, rel=0.02)
+    # global Archard: V = k F s on both components
+    assert dh_cup @ cup.areas_m2 == pytest.approx(k * force * s, rel=0.01)
+    assert dh_head @ head.areas_m2 == pytest.approx(k * force * s, rel=0.01)
+
+
+def test_pressure_modes_order():
+    case = Case().replace(wear={"mesh_level": 5})
+    from hipdyn.model import HipModel
+
+    head, cup = surfaces_for(case)
+    depths = {}
+    for mode in (0, 1, 2):
+        wear = head.kernel_arrays(3) + cup.kernel_arrays(3)
+        p = parameter_vector(case, HipModel(), iso14242_1(samples=16), False, True, mode)
+        s = new_scratch()
+        s[0][:] = np.eye(3)
+        s[1][:] = [0.0, 0.0, 1.0]
+        s[4][:] = [0.0, 1.0, 0.0]
+        s[7][S_FN] = 3000.0
+        archard_step(np.zeros(6), p, s, wear, 1e-3)
+        depths[mode] = wear[9].max()
+    assert depths[1] == pytest.approx(2 / 3 * depths[2], rel=1e-9), "mean = 2/3 peak"
+    assert depths[0] == pytest.approx(depths[2], rel=0.02), "Hertz centre node sees ~p0"
+
+
+@pytest.fixture(scope="module")
+def dynamic_and_quasistatic(tmp_path_factory, small_case, iso_gait):
+    root = tmp_path_factory.mktemp("wear")
+    dyn = run_case(small_case, iso_gait, root / "dynamic")
+    qs = run_case(small_case.replace(run={"mode": "quasistatic"}), iso_gait, root / "qs")
+    return root, dyn, qs
+
+
+def test_dynamic_frictionless_within_5_percent_of_quasistatic(dynamic_and_quasistatic):
+    _, dyn, qs = dynamic_and_quasistatic
+    for key in ("volumetric_wear_total_mm3_per_Mc", "volumetric_wear_cup_mm3_per_Mc",
+                "volumetric_wear_head_mm3_per_Mc", "linear_wear_cup_um_per_Mc"):
+        assert dyn[key] == pytest.approx(qs[key], rel=0.05), key
+
+
+def test_frictionless_founding_case_in_literature_band(dynamic_and_quasistatic):
+    _, dyn, _ = dynamic_and_quasistatic
+    assert 1.0 <= dyn["linear_wear_cup_um_per_Mc"] <= 5.0
+    assert 0.1 <= dyn["volumetric_wear_total_mm3_per_Mc"] <= 0.3
+    # hard-on-hard: both components lose the same volume (same k, same ∫F ds)
+    assert dyn["volumetric_wear_head_mm3_per_Mc"] == pytest.approx(
+        dyn["volumetric_wear_cup_mm3_per_Mc"], rel=0.03)
+
+
+def test_archard_global_identity_from_the_time_series(dynamic_and_quasistatic, small_case):
+    """V per cycle = k Σ F_N |v_T| Δt: the wear fields agree with the time series."""
+    root, _, _ = dynamic_and_quasistatic
+    res = load_results(root / "qs")
+    ts = res.timeseries[res.timeseries["update"] == 0]
+    dt = np.diff(ts.time_s.to_numpy()).mean()
+    work = (ts.contact_force_N * ts.slip_speed_mm_s * 1e-3).sum() * dt
+    k = small_case.material.wear_factor_m2_per_N
+    history = (root / "qs" / "wear_history.csv").read_text().splitlines()
+    assert len(history) == 3
+    first_rate = float(history[1].split(",")[history[0].split(",").index(
+        "volumetric_rate_cup_mm3_per_Mc")])
+    assert first_rate == pytest.approx(k * work * 1e6 * 1e9, rel=0.01)
+
+
+def test_result_files(dynamic_and_quasistatic):
+    root, dyn, _ = dynamic_and_quasistatic
+    for key in ("linear_wear_cup_um_per_Mc", "linear_wear_head_um_per_Mc",
+                "volumetric_wear_cup_mm3_per_Mc", "volumetric_wear_head_mm3_per_Mc",
+                "volumetric_wear_total_mm3_per_Mc", "cycles_simulated", "mc_predicted"):
+        assert key in dyn
+    assert dyn["mc_predicted"] == pytest.approx(0.5)
+    res = load_results(root / "dynamic")
+    assert set(res.wear) == {"head", "cup"}
+    cup = res.wear["cup"]
+    assert cup.frame == "pelvis" and res.wear["head"].frame == "femur"
+    assert cup.depth_m.shape == cup.areas_m2.shape == (len(cup.vertices_m),)
+    assert cup.depth_m.max() * 1e6 == pytest.approx(dyn["linear_wear_cup_um_per_Mc"] * 0.5)
+    ply = (root / "dynamic" / "wear_cup.ply").read_text().splitlines()
+    assert ply[0] == "ply" and "property float wear_depth_um" in ply
+    assert json.loads((root / "dynamic" / "status.json").read_text())["state"] == "complete"
+
+
+@pytest.mark.parametrize("name", sorted(COUPLES))
+def test_each_couple(name, tmp_path, iso_gait):
+    """Each named set loads, runs, obeys Archard's V = k ∫F ds and carries its caveats."""
+    case = Case().replace(material={"couple": name}, friction={"law": "none"},
+                          run={"mode": "quasistatic"},
+                          wear={"mesh_level": 4, "horizon_Mc": 0.25, "update_interval_Mc": 0.25})
+    couple = COUPLES[name]
+    assert case.material == couple.material
+    assert couple.sources
+    s = run_case(case, iso_gait, tmp_path / name)
+    res = load_results(tmp_path / name)
+    ts = res.timeseries
+    work = (ts.contact_force_N * ts.slip_speed_mm_s * 1e-3).sum() * 1e-3
+    k = couple.material.wear_factor_m2_per_N
+    hertz = HertzContact.from_case(case)
+    assert s["peak_contact_pressure_MPa"] == pytest.approx(hertz.peak_pressure(3000.0) * 1e-6,
+                                                           rel=0.01)
+    assert bool(s["warnings"]) == (not couple.hertz_adequate)
+    if couple.hertz_adequate:
+        assert s["volumetric_wear_cup_mm3_per_Mc"] == pytest.approx(k * work * 1e15, rel=0.02)
+    else:
+        # a Hertz patch of tens of degrees on a soft liner: the slip speed varies across
+        # it and the cap's rim cuts it, so k∫F v_centre ds is only an estimate
+        assert s["volumetric_wear_cup_mm3_per_Mc"] == pytest.approx(k * work * 1e15, rel=0.2)
+        assert "Hertz" in s["warnings"][0]
+
+
+@pytest.mark.slow
+def test_geometry_update_convergence(tmp_path, iso_gait):
+    """Halving the update interval changes the 5 Mc volume by < 2 %."""
+    base = Case().replace(friction={"law": "none"}, wear={"mesh_level": 5, "horizon_Mc": 5.0})
+    coarse = run_case(base.replace(wear={"update_interval_Mc": 0.5}), iso_gait, tmp_path / "a")
+    fine = run_case(base.replace(wear={"update_interval_Mc": 0.25}), iso_gait, tmp_path / "b")
+    v_coarse = coarse["volumetric_wear_total_mm3_per_Mc"]
+    v_fine = fine["volumetric_wear_total_mm3_per_Mc"]
+    assert abs(v_coarse / v_fine - 1) < 0.02
+    # the geometry update matters at all: the linear rate falls as the cup conforms
+    assert fine["linear_wear_cup_um_per_Mc"] < coarse["linear_wear_cup_um_per_Mc"] * 1.02
