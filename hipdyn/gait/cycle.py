@@ -43,6 +43,8 @@ EULER_SEQUENCE = "ZXY"
 STANDARD_GRAVITY_M_PER_S2 = 9.80665
 #: default share of the cycle over which :meth:`GaitTrial.to_cycle` blends the end mismatch
 BLEND_FRACTION = 0.1
+#: most uniform samples :meth:`GaitTrial.to_cycle` makes of one window
+MAX_CYCLE_SAMPLES = 1_000_000
 
 log = logging.getLogger("hipdyn")
 
@@ -76,7 +78,7 @@ class GaitCycle:
 
     time_s: np.ndarray
     angles_rad: np.ndarray
-    force_N: np.ndarray  # noqa: N815 (unit suffix, house style)
+    force_N: np.ndarray
     period_s: float
     force_frame: str = "pelvis"
     name: str = "gait"
@@ -329,7 +331,7 @@ class GaitTrial:
 
     time_s: np.ndarray
     angles_rad: np.ndarray
-    force_N: np.ndarray  # noqa: N815 (unit suffix, house style)
+    force_N: np.ndarray
     force_frame: str = "pelvis"
     name: str = "trial"
     source: str = ""
@@ -426,6 +428,10 @@ class GaitTrial:
         inside = self.time_s[(self.time_s >= t0) & (self.time_s <= t1)]
         step = np.median(np.diff(inside)) if inside.size >= 2 else np.median(np.diff(self.time_s))
         n = max(4, round(period / step))
+        if n > MAX_CYCLE_SAMPLES:
+            raise GaitError(f"{self.name}: the window {t0:g}:{t1:g} s holds {n} samples at the "
+                            f"trial's {step:g} s step, more than {MAX_CYCLE_SAMPLES}; cut one "
+                            "gait cycle (heel strike to heel strike) or downsample the files")
         t = t0 + period * np.arange(n) / n
         spline = CubicSpline(self.time_s, self._values())
         values = spline(t)

@@ -47,6 +47,7 @@ from hipdyn.gait.cycle import (
 from hipdyn.gait.readers import (
     MAX_ABS_ANGLE_RAD,
     MAX_ABS_FORCE_N,
+    MAX_ABS_TIME_S,
     read_lines,
     warn_if_radian_like,
     write_text_atomic,
@@ -244,6 +245,7 @@ def _check_counts(st: Storage) -> None:
 
 def _check_time(st: Storage) -> None:
     t = st.time_s
+    st.check_bound(0, t, MAX_ABS_TIME_S, "s", "check the time column")
     if t.size < 2:
         raise GaitError(f"{st.path}: a single sample (line {st.row_lines[0]}); a gait trial "
                         "needs many samples over at least one cycle")

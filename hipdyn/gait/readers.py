@@ -54,6 +54,8 @@ MAX_FILE_BYTES = 200 * 1024 * 1024
 MAX_ABS_ANGLE_RAD = 2.0 * math.pi
 #: |F| beyond 100 kN cannot be a hip contact force: a unit error [N]
 MAX_ABS_FORCE_N = 1e5
+#: |time| beyond this is no gait recording (and would overflow differences) [s]
+MAX_ABS_TIME_S = 1e6
 #: a declared-degree angle set whose largest |value| stays below this looks like radians
 RADIAN_LOOKALIKE_DEG = 3.2
 
@@ -314,6 +316,9 @@ def time_axis(table: CsvTable, period_s: float | None) -> tuple[np.ndarray, floa
     closing : bool
         Whether the last row is the closing row at one period (to be dropped).
     """
+    if period_s is not None and period_s > MAX_ABS_TIME_S:
+        raise GaitError(f"{table.path}: a period of {period_s:g} s is no gait cycle; give "
+                        "'# period_s:' in seconds")
     time_col, cycle_col = table.find("time"), table.find("cycle")
     if time_col is not None and cycle_col is not None:
         raise GaitError(f"{table.path}: both {time_col.where()} and {cycle_col.where()}; "
@@ -327,6 +332,7 @@ def time_axis(table: CsvTable, period_s: float | None) -> tuple[np.ndarray, floa
     else:
         col, raw = table.require("time", TIME_UNITS, "sample times")
         t = raw * TIME_UNITS[col.unit.casefold()]
+    table.check_bound(col, t, MAX_ABS_TIME_S, "s")
     step = np.diff(t)
     bad = np.flatnonzero(step <= 0)
     if bad.size:
@@ -354,6 +360,10 @@ def time_axis(table: CsvTable, period_s: float | None) -> tuple[np.ndarray, floa
         raise GaitError(f"{table.path}: line {table.row_lines[i]}, {col.where()}: "
                         f"t = {t[i]:g} s lies beyond the period {period_s:g} s; the file "
                         "must hold one cycle (remove the rows or correct '# period_s')")
+    if period_s - t[-1] > 5.0 * float(np.max(step)) + tol:
+        raise GaitError(f"{table.path}: the rows end at t = {t[-1]:g} s (line "
+                        f"{table.row_lines[-1]}), far short of the period {period_s:g} s; the "
+                        "file must cover the whole cycle (add rows or correct '# period_s')")
     return t, float(period_s), bool(abs(t[-1] - period_s) <= tol)
 
 
@@ -432,7 +442,8 @@ def forces_from_table(table: CsvTable, body_mass_kg: float | None, what: str) ->
             factor = body_weight_N(body_mass_kg, table.path) * (0.01 if unit == "%bw" else 1.0)
         else:
             factor = FORCE_UNITS[unit]
-        out[:, j] = raw * factor
+        with np.errstate(over="ignore"):  # an overflow to inf is caught by the bound
+            out[:, j] = raw * factor
         table.check_bound(col, out[:, j], MAX_ABS_FORCE_N, "N")
     return out
 
