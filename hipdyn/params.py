@@ -144,7 +144,7 @@ class Wear:
 
     enabled: bool = True
     horizon_Mc: float = 2.0
-    update_interval_Mc: float = 0.25
+    update_interval_Mc: float = 0.5
     warmup_cycles: int = 1
     mesh_level: int = 6
     pressure: str = "hertz"
