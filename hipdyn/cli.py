@@ -97,17 +97,18 @@ def _print_summary(summary: dict, out: Path) -> None:
 
 
 def cmd_run(args) -> int:
+    from hipdyn.errors import ResultsError
     from hipdyn.params import load_case
-    from hipdyn.runner import run_case
+    from hipdyn.runner import load_saved_gait, run_case
 
     if args.resume:
         out = Path(args.resume)
         case_file = out / "case.toml"
         if not case_file.is_file():
-            raise HipdynError(f"{out}: no case.toml, so this is not a hipdyn result directory "
-                              "that can be resumed")
+            raise ResultsError(f"{out}: no case.toml, so this is not a hipdyn result directory "
+                               "that can be resumed")
         case = load_case(case_file)
-        gait, case = _gait_for_run(args, case)
+        gait = load_saved_gait(out / "gait.npz")
     else:
         case = _case_from_args(args)
         gait, case = _gait_for_run(args, case)

@@ -131,6 +131,7 @@ class Integrator:
     rtol: float = 1e-7
     max_step_s: float = 1e-3
     output_interval_s: float = 1e-3
+    max_steps_per_cycle: int = 5_000_000
 
 
 @dataclass(frozen=True)
@@ -392,6 +393,7 @@ def validate(case: Case) -> Case:
              "integrator tolerances must be > 0 (and rtol < 1)")
     _require(0 < i.output_interval_s <= 0.1 and i.max_step_s > 0,
              "integrator.output_interval_s must be in (0, 0.1] s and max_step_s > 0")
+    _require(i.max_steps_per_cycle >= 1000, "integrator.max_steps_per_cycle must be >= 1000")
     w = case.wear
     _require(w.horizon_Mc > 0 and 0 < w.update_interval_Mc <= w.horizon_Mc,
              f"wear: need 0 < update_interval_Mc ({w.update_interval_Mc}) <= horizon_Mc "

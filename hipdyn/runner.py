@@ -182,6 +182,7 @@ class CaseRunner:
         else:
             st = RunState()
             write_text_atomic(self.out / "case.toml", self.case.to_toml())
+            save_gait(self.gait, self.out / "gait.npz")
         set_state(self.out, STATE_RUNNING, update=st.update, updates=self.n_updates)
         bar = self._bar(st)
         w = self.case.wear
@@ -368,6 +369,27 @@ def _track_metrics(frame, case: Case) -> dict:
         out[f"track_length_{name}_mm"] = float(length * 1e3) / max(frame["cycle"].nunique(), 1)
         out[f"track_extent_{name}_deg"] = float(spread)
     return out
+
+
+def save_gait(gait: GaitCycle, path: Path) -> None:
+    """The exact gait samples of a run (float64), so a resumed run uses the same cycle."""
+    write_npz_atomic(path, time_s=gait.time_s, angles_rad=gait.angles_rad, force_N=gait.force_N,
+                     period_s=np.array(gait.period_s), force_frame=np.array(gait.force_frame),
+                     name=np.array(gait.name), source=np.array(gait.source),
+                     body_mass_kg=np.array(np.nan if gait.body_mass_kg is None
+                                           else gait.body_mass_kg),
+                     grid_points=np.array(gait.grid_points))
+
+
+def load_saved_gait(path: Path) -> GaitCycle:
+    """The gait a run was started with (see :func:`save_gait`)."""
+    if not path.is_file():
+        raise ResultsError(f"{path}: missing; this result directory cannot be resumed")
+    with np.load(path, allow_pickle=False) as z:
+        mass = float(z["body_mass_kg"])
+        return GaitCycle(z["time_s"], z["angles_rad"], z["force_N"], float(z["period_s"]),
+                         str(z["force_frame"]), str(z["name"]), str(z["source"]),
+                         None if np.isnan(mass) else mass, int(z["grid_points"]))
 
 
 def run_case(case: Case, gait: GaitCycle, out_dir: str | Path, *, progress: bool = False,

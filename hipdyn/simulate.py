@@ -270,7 +270,7 @@ class Simulation:
         status, t, h = integrate_compiled(
             head_rhs, head_observer, ctx, self.t, self.y, t_out, RKF45.a, RKF45.b,
             RKF45.error_weights, RKF45.c, RKF45.error_exponent, self.atol, i.rtol, self.h,
-            i.max_step_s, 1e-14, 200_000_000, counters)
+            i.max_step_s, 1e-14, i.max_steps_per_cycle, counters)
         wall = time.perf_counter() - start
         self._check(status, t, h)
         self.t, self.h = t, h
@@ -388,7 +388,7 @@ class Simulation:
         status, t, h = integrate(
             rhs, observer, self.context(rows), self.t, y, t_out, RKF45.a, RKF45.b,
             RKF45.error_weights, RKF45.c, RKF45.error_exponent, atol, i.rtol, self.h,
-            i.max_step_s, 1e-14, 50_000_000, counters)
+            i.max_step_s, 1e-14, i.max_steps_per_cycle, counters)
         wall = time.perf_counter() - start
         self.y = np.concatenate([y[:3], y[6:9]])
         self._check(status, t, h)

@@ -1,0 +1,209 @@
+"""Long runs that survive: kill and resume, atomic files, determinism, diagnostics."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hipdyn.errors import NonPhysicalStateError
+from hipdyn.gait import iso14242_1
+from hipdyn.params import Case
+from hipdyn.results import load_results, read_state
+from hipdyn.runner import run_case
+
+CASE_TOML = """
+[friction]
+law = "none"
+[wear]
+mesh_level = 4
+horizon_Mc = 1.5
+update_interval_Mc = 0.25
+"""
+
+VARIABLE = {"wall_time_s"}
+
+
+def _start(case_file: Path, out: Path, *extra: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "hipdyn.cli", "run", str(case_file),
+                             "--out", str(out), "--quiet", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for(path: Path, proc: subprocess.Popen, timeout: float = 120.0) -> None:
+    start = time.monotonic()
+    while not path.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() - start < timeout, f"{path} never appeared"
+        time.sleep(0.02)
+
+
+def _summary(out: Path) -> dict:
+    s = json.loads((out / "summary.json").read_text())
+    return {k: v for k, v in s.items() if k not in VARIABLE}
+
+
+@pytest.fixture(scope="module")
+def case_file(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("case") / "case.toml"
+    path.write_text(CASE_TOML)
+    return path
+
+
+@pytest.fixture(scope="module")
+def reference(case_file, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("ref") / "run"
+    proc = _start(case_file, out)
+    assert proc.wait(timeout=300) == 0, proc.communicate()
+    return out
+
+
+def test_sigkill_then_resume_gives_the_same_summary(case_file, reference, tmp_path):
+    out = tmp_path / "killed"
+    proc = _start(case_file, out)
+    _wait_for(out / "checkpoint.npz", proc)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert read_state(out)["state"] == "running", "a killed run is marked incomplete"
+    assert not (out / "summary.json").exists()
+    with np.load(out / "checkpoint.npz") as z:
+        done = int(z["update"])
+    assert 1 <= done < 6
+    resumed = subprocess.run([sys.executable, "-m", "hipdyn.cli", "run", "--resume", str(out),
+                              "--quiet"], capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert _summary(out) == _summary(reference)
+    for name in ("head", "cup"):
+        a = load_results(out).wear[name].depth_m
+        b = load_results(reference).wear[name].depth_m
+        assert np.array_equal(a, b)
+    assert pd.read_csv(out / "wear_history.csv").equals(pd.read_csv(reference / "wear_history.csv"))
+    assert read_state(out)["state"] == "complete"
+    assert not (out / "checkpoint.npz").exists()
+
+
+def _check_complete_files(out: Path) -> None:
+    """Every result file that exists is whole."""
+    for path in out.iterdir():
+        if path.name.endswith(".tmp"):
+            continue  # an unfinished temporary is never a result file
+        if path.suffix == ".json":
+            json.loads(path.read_text())
+        elif path.suffix == ".npz":
+            with np.load(path) as z:
+                for key in z.files:
+                    z[key]
+        elif path.suffix == ".parquet":
+            pd.read_parquet(path)
+        elif path.suffix == ".csv":
+            pd.read_csv(path)
+        elif path.suffix == ".ply":
+            lines = path.read_text().splitlines()
+            n_v = int(next(x for x in lines if x.startswith("element vertex")).split()[-1])
+            n_f = int(next(x for x in lines if x.startswith("element face")).split()[-1])
+            assert len(lines) == lines.index("end_header") + 1 + n_v + n_f
+
+
+@pytest.mark.parametrize("fraction", [0.2, 0.8, 0.97])
+def test_sigkill_never_leaves_a_truncated_file(case_file, reference, tmp_path, fraction):
+    """Kill at several moments of the run (late ones land in the final writes)."""
+    duration = json.loads((reference / "status.json").read_text()).get("updates", 6)
+    assert duration == 6
+    out = tmp_path / "run"
+    proc = _start(case_file, out)
+    _wait_for(out / "status.json", proc)
+    # the run after JIT takes ~2 s; kill relative to when the first checkpoint shows up
+    _wait_for(out / "checkpoint.npz", proc)
+    time.sleep(fraction * 2.0)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    _check_complete_files(out)
+    state = read_state(out)["state"]
+    assert state in ("running", "complete")
+    if state == "running":
+        assert not (out / "summary.json").exists() or _summary(out)
+
+
+def test_determinism(small_case, iso_gait, small_result_dir, tmp_path):
+    run_case(small_case, iso_gait, tmp_path / "again")
+    a = json.loads((small_result_dir / "summary.json").read_text())
+    b = json.loads((tmp_path / "again" / "summary.json").read_text())
+    a.pop("wall_time_s")
+    b.pop("wall_time_s")
+    assert a == b
+    for name in ("head", "cup"):
+        ra = load_results(small_result_dir).wear[name]
+        rb = load_results(tmp_path / "again").wear[name]
+        assert np.array_equal(ra.depth_m, rb.depth_m)
+    ta = pd.read_parquet(small_result_dir / "timeseries.parquet")
+    tb = pd.read_parquet(tmp_path / "again" / "timeseries.parquet")
+    assert ta.equals(tb)
+
+
+def test_non_physical_load_stops_with_time_state_and_remedy(tmp_path):
+    """A load 100× too large (%BW read as N): penetration beyond half the clearance."""
+    gait = iso14242_1().scaled(100.0)
+    case = Case().replace(friction={"law": "none"}, wear={"mesh_level": 4})
+    with pytest.raises(NonPhysicalStateError) as err:
+        run_case(case, gait, tmp_path / "bad")
+    msg = str(err.value)
+    assert "t = 0.0" in msg and "% of the cycle" in msg and "head centre" in msg
+    assert "units" in msg
+    state = read_state(tmp_path / "bad")
+    assert state["state"] == "failed" and "penetration" in state["error"]
+
+
+def test_step_budget_names_the_cause(tmp_path):
+    """A friction regularisation far too small makes the ODE stiff: a clear stop, not a hang."""
+    case = Case().replace(friction={"regularisation_velocity_m_per_s": 1e-9},
+                          integrator={"max_steps_per_cycle": 20_000}, wear={"enabled": False})
+    proc = subprocess.run([sys.executable, "-m", "hipdyn.cli", "run", "--no-wear", "--out",
+                           str(tmp_path / "stiff"), "--quiet",
+                           str(_write(tmp_path / "c.toml", case.to_toml()))],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2
+    err = proc.stderr.strip()
+    assert err.count("\n") == 0 and "Traceback" not in err
+    assert "step budget" in err and "regularisation" in err and "t = " in err
+    assert read_state(tmp_path / "stiff")["state"] == "failed"
+
+
+def _write(path: Path, text: str) -> Path:
+    path.write_text(text)
+    return path
+
+
+def test_partial_results_kept_when_a_later_update_fails(tmp_path, monkeypatch):
+    """Checkpointed updates survive a failure in a later one, and the directory says so."""
+    import hipdyn.runner as runner
+
+    case = Case().replace(friction={"law": "none"},
+                          wear={"mesh_level": 4, "horizon_Mc": 1.0, "update_interval_Mc": 0.25})
+    calls = {"n": 0}
+    original = runner.CaseRunner._update
+
+    def failing(self, st, bar):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise NonPhysicalStateError("injected failure in update 3", t=0.5)
+        return original(self, st, bar)
+
+    monkeypatch.setattr(runner.CaseRunner, "_update", failing)
+    with pytest.raises(NonPhysicalStateError):
+        run_case(case, iso14242_1(), tmp_path / "partial")
+    with np.load(tmp_path / "partial" / "checkpoint.npz") as z:
+        assert int(z["update"]) == 2
+        assert z["cup_depth_m"].max() > 0
+    state = read_state(tmp_path / "partial")
+    assert state["state"] == "failed" and state["update"] == 2
+    monkeypatch.setattr(runner.CaseRunner, "_update", original)
+    summary = run_case(case, iso14242_1(), tmp_path / "partial", resume=True)
+    assert summary["geometry_updates"] == 4
