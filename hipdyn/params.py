@@ -305,7 +305,10 @@ def case_from_dict(data: dict[str, Any], where: str = "case") -> Case:
         if section not in SECTIONS:
             raise CaseError(_unknown("section", section, SECTIONS, where))
         new[section] = _build_section(section, values, getattr(case, section), where)
-    return validate(dataclasses.replace(case, **new))
+    try:
+        return validate(dataclasses.replace(case, **new))
+    except CaseError as exc:
+        raise CaseError(f"{where}: {exc}") from None
 
 
 def load_case(path: str | Path) -> Case:
