@@ -99,7 +99,8 @@ def test_single_sample(tmp_path):
 def test_non_monotonic_or_repeated_time(tmp_path, t, word):
     rows = [*GOOD_ROWS[:2], f"{t},0,0,0,5,-700,40", GOOD_ROWS[3]]
     msg = _csv_error(tmp_path, [HEADER, *rows])
-    assert f"walk.csv: line 5, column 1 'time [s]': time {word} the previous row (line 4)" in msg
+    assert f"walk.csv: line 5, column 1 'time [s]': time {t} {word} the previous row (line 4)" \
+        in msg
 
 
 def test_unknown_unit(tmp_path):
@@ -336,6 +337,8 @@ def test_gait_show_with_bad_inputs(tmp_path):
 VALID_CSV = ("# force_frame: femur\n# period_s: 1\n# body_mass_kg: 70\n" + HEADER + "\n"
              + "\n".join(GOOD_ROWS) + "\n").encode()
 VALID_STO = (STO_HEAD + STO_LABELS + STO_ROWS).encode()
+VALID_OLD_STO = ("name old\n\ndatacolumns 4\ndatarows 5\nrange 0 0.4\nendheader\n" + STO_LABELS
+                 + STO_ROWS).encode()
 VALID_OL = ("# body_weight_N: 700\n# period_s: 1\ncycle [%],Fx [%BW],Fy [%BW],Fz [%BW]\n"
             + "\n".join(f"{25 * i},50,-20,{-200 - i}" for i in range(4)) + "\n").encode()
 READERS = [read_hipdyn_csv, read_orthoload_csv, read_opensim]
@@ -378,6 +381,6 @@ EDITS = st.lists(st.tuples(st.integers(0, 10_000),
 
 
 @SETTINGS
-@given(base=st.sampled_from([VALID_CSV, VALID_STO, VALID_OL]), edits=EDITS)
+@given(base=st.sampled_from([VALID_CSV, VALID_STO, VALID_OLD_STO, VALID_OL]), edits=EDITS)
 def test_mutated_valid_files_raise_only_gait_error(tmp_path, base, edits):
     _only_gait_error(tmp_path, _mutate(base, edits))

@@ -47,8 +47,9 @@ from hipdyn.gait.cycle import (
 from hipdyn.gait.readers import (
     MAX_ABS_ANGLE_RAD,
     MAX_ABS_FORCE_N,
-    MAX_ABS_TIME_S,
+    check_times,
     read_lines,
+    refuse_beyond,
     warn_if_radian_like,
     write_text_atomic,
 )
@@ -63,6 +64,8 @@ REACTION_VARIANTS = (("femur", "femur"), ("femur", "pelvis"), ("femur", "ground"
                      ("pelvis", "femur"), ("pelvis", "pelvis"), ("pelvis", "ground"))
 _REACTION = re.compile(r"^hip_(?P<side>[rl])_on_(?P<body>femur_[rl]|pelvis)_in_(?P<frame>.+)"
                        r"_f(?P<axis>[xyz])$")
+#: keys of the old SIMM / OpenSim-1 header ("datarows 901")
+OLD_HEADER_KEYS = ("datacolumns", "datarows", "range")
 _FORMAT_DOC = "see docs/gait_input.md, 'OpenSim'"
 
 
@@ -97,6 +100,7 @@ class Storage:
 
     @property
     def time_s(self) -> np.ndarray:
+        """Sample times [s], shape (n_rows,)."""
         return self.data[:, 0]
 
     def index(self, label: str) -> int | None:
@@ -107,16 +111,14 @@ class Storage:
             return None
 
     def span(self) -> str:
+        """First and last time, for messages."""
         return f"{self.time_s[0]:g}–{self.time_s[-1]:g} s"
 
     def check_bound(self, j: int, values: np.ndarray, bound: float, unit: str,
                     advice: str) -> None:
-        over = np.flatnonzero(np.abs(values) > bound)
-        if over.size:
-            i = int(over[0])
-            raise GaitError(f"{self.path}: line {self.row_lines[i]}, column {j + 1} "
-                            f"'{self.labels[j]}': {self.data[i, j]:g} is beyond {bound:g} "
-                            f"{unit}; {advice}")
+        """Refuse values of column ``j`` (converted to SI) beyond ``bound``."""
+        refuse_beyond(self.path, f"column {j + 1} '{self.labels[j]}'", values, self.data[:, j],
+                      self.row_lines, bound, unit, advice)
 
 
 def _short_label(label: str) -> str:
@@ -175,9 +177,9 @@ def _parse_header(name: str, lines: list[str]) -> tuple[dict[str, str], bool | N
         if "=" in text:
             key, _, value = text.partition("=")
             key, value = key.strip().casefold(), value.strip()
-        elif no > 1 and text.split(None, 1)[0:1] in (["datacolumns"], ["datarows"], ["range"]):
-            key, _, value = text.partition(" ")
-            value = value.strip()
+        elif no > 1 and (text.split() or [""])[0].casefold() in OLD_HEADER_KEYS:
+            key, value = (*text.split(None, 1), "")[:2]
+            key, value = key.casefold(), value.strip()
         else:
             continue  # the name line and free text
         header[key] = value
@@ -244,23 +246,8 @@ def _check_counts(st: Storage) -> None:
 
 
 def _check_time(st: Storage) -> None:
-    t = st.time_s
-    st.check_bound(0, t, MAX_ABS_TIME_S, "s", "check the time column")
-    if t.size < 2:
-        raise GaitError(f"{st.path}: a single sample (line {st.row_lines[0]}); a gait trial "
-                        "needs many samples over at least one cycle")
-    step = np.diff(t)
-    bad = np.flatnonzero(step <= 0)
-    if bad.size:
-        i = int(bad[0]) + 1
-        kind = "repeats" if step[i - 1] == 0 else "goes back from"
-        raise GaitError(f"{st.path}: line {st.row_lines[i]}, column 1 'time': time {t[i]:g} "
-                        f"{kind} the previous row (line {st.row_lines[i - 1]}); times must "
-                        "increase strictly")
-    span = t[-1] - t[0]
-    if span > 1e5 or np.min(step) < 1e-9 * span:
-        raise GaitError(f"{st.path}: column 1 'time': steps from {np.min(step):g} s over "
-                        f"{span:g} s are not a gait recording; check the time column")
+    check_times(st.path, "column 1 'time'", st.time_s, st.row_lines,
+                "a gait trial needs many samples over at least one cycle")
 
 
 # -- hip angles and reaction forces --------------------------------------------------------

@@ -124,6 +124,7 @@ class Column:
     index: int
 
     def where(self) -> str:
+        """``column 5 'Fx [N]'``, for messages."""
         return f"column {self.index + 1} '{self.header}'"
 
 
@@ -156,6 +157,7 @@ class CsvTable:
         return next((c for c in self.columns if c.key == key), None)
 
     def header_list(self) -> str:
+        """The header cells, quoted, for messages."""
         return ", ".join(f"'{c.header}'" for c in self.columns)
 
     def meta_float(self, key: str) -> float | None:
@@ -190,12 +192,23 @@ class CsvTable:
 
     def check_bound(self, col: Column, values_si: np.ndarray, bound: float, unit: str) -> None:
         """Refuse values beyond a physical bound (a unit or column mix-up)."""
-        over = np.flatnonzero(np.abs(values_si) > bound)
-        if over.size:
-            i = int(over[0])
-            raise GaitError(f"{self.path}: line {self.row_lines[i]}, {col.where()}: "
-                            f"{self.data[i, col.index]:g} is beyond {bound:g} {unit}; check "
-                            "the unit in the header and the column order")
+        refuse_beyond(self.path, col.where(), values_si, self.data[:, col.index],
+                      self.row_lines, bound, unit,
+                      "check the unit in the header and the column order")
+
+
+def refuse_beyond(path: str, column: str, values_si: np.ndarray, raw: np.ndarray,
+                  row_lines: np.ndarray, bound: float, unit: str, advice: str) -> None:
+    """Raise :class:`GaitError` at the first |value| beyond ``bound`` (SI ``unit``).
+
+    The message names ``path``, the file line and ``column``, quotes the value
+    as written (``raw``) and ends with ``advice``.
+    """
+    over = np.flatnonzero(np.abs(values_si) > bound)
+    if over.size:
+        i = int(over[0])
+        raise GaitError(f"{path}: line {row_lines[i]}, {column}: {raw[i]:g} is beyond "
+                        f"{bound:g} {unit}; {advice}")
 
 
 def _unit_labels(units: dict) -> list[str]:
@@ -298,6 +311,43 @@ def _parse_row(name: str, no: int, line: str, columns: list[Column]) -> list[flo
 # -- quantities shared by the CSV readers -------------------------------------------
 
 
+def check_times(path: str, column: str, t: np.ndarray, row_lines: np.ndarray,
+                need: str) -> None:
+    """Refuse sample times [s] that are out of range, too few, not strictly increasing,
+    or stepped unlike any recording.
+
+    Parameters
+    ----------
+    path, column : str
+        File name and column description for the message.
+    t : numpy.ndarray, shape (n,)
+        Times [s], finite.
+    row_lines : numpy.ndarray of int, shape (n,)
+        File line of each sample.
+    need : str
+        What the caller needs, said when there is a single sample.
+    """
+    over = np.flatnonzero(np.abs(t) > MAX_ABS_TIME_S)
+    if over.size:
+        i = int(over[0])
+        raise GaitError(f"{path}: line {row_lines[i]}, {column}: {t[i]:g} s is beyond "
+                        f"{MAX_ABS_TIME_S:g} s; check the time unit")
+    if t.size < 2:
+        raise GaitError(f"{path}: a single sample (line {row_lines[0]}); {need}")
+    step = np.diff(t)
+    bad = np.flatnonzero(step <= 0)
+    if bad.size:
+        i = int(bad[0]) + 1
+        kind = "repeats" if step[i - 1] == 0 else "goes back from"
+        raise GaitError(f"{path}: line {row_lines[i]}, {column}: time {t[i]:g} {kind} the "
+                        f"previous row (line {row_lines[i - 1]}); times must increase "
+                        "strictly: sort the rows and remove duplicates")
+    span = t[-1] - t[0]
+    if span > 1e5 or np.min(step) < 1e-9 * span:
+        raise GaitError(f"{path}: {column}: steps from {np.min(step):g} s over {span:g} s are "
+                        "not a gait recording; check the time column and its unit")
+
+
 def time_axis(table: CsvTable, period_s: float | None) -> tuple[np.ndarray, float, bool]:
     """Sample times [s] of one cycle from a ``time [s|ms]`` or ``cycle [%]`` column.
 
@@ -328,26 +378,14 @@ def time_axis(table: CsvTable, period_s: float | None) -> tuple[np.ndarray, floa
         if period_s is None:
             raise GaitError(f"{table.path}: {col.where()} gives the phase in %, so the cycle "
                             "duration is needed; add '# period_s: <seconds>'")
-        t = pct * 0.01 * period_s
+        with np.errstate(over="ignore"):  # an overflow to inf is refused by check_times
+            t = pct * 0.01 * period_s
     else:
         col, raw = table.require("time", TIME_UNITS, "sample times")
         t = raw * TIME_UNITS[col.unit.casefold()]
-    table.check_bound(col, t, MAX_ABS_TIME_S, "s")
+    check_times(table.path, col.where(), t, table.row_lines, "a cycle needs at least 4 samples")
     step = np.diff(t)
-    bad = np.flatnonzero(step <= 0)
-    if bad.size:
-        i = int(bad[0]) + 1
-        kind = "repeats" if step[i - 1] == 0 else "goes back from"
-        raise GaitError(f"{table.path}: line {table.row_lines[i]}, {col.where()}: time "
-                        f"{kind} the previous row (line {table.row_lines[i - 1]}); times must "
-                        "increase strictly, sort the rows and remove duplicates")
     t = t - t[0]
-    if t.size < 2:
-        raise GaitError(f"{table.path}: a single sample (line {table.row_lines[0]}); a cycle "
-                        "needs at least 4 samples")
-    if t[-1] > 1e5 or np.min(step) < 1e-9 * max(t[-1], 1e-300):
-        raise GaitError(f"{table.path}: {col.where()}: time steps from {np.min(step):g} to "
-                        f"{t[-1]:g} s are not a gait cycle; check the time unit")
     median = float(np.median(step))
     tol = 1e-6 * t[-1]
     if period_s is None:
