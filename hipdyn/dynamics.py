@@ -191,6 +191,23 @@ def depth_lookup(grid, ux, uy, uz):
 
 
 @numba.njit(cache=True)
+def effective_clearance(P, depth_cup, depth_head, r, nx, ny, nz):
+    """``c_eff(n) = c + h_cup(n) + h_head(Rᵀn)`` [m] for the unit direction n (pelvis frame).
+
+    Wear deepens the local clearance (PHYSICS.md §2); the depth gradient's effect
+    on the normal direction and on δ̇ is neglected (µm over mm: slope ~1e-3).
+    """
+    c_eff = P[P_CLEAR]
+    if P[P_WORN] > 0.5:
+        c_eff += depth_lookup(depth_cup, nx, ny, nz)
+        hx = r[0, 0] * nx + r[1, 0] * ny + r[2, 0] * nz
+        hy = r[0, 1] * nx + r[1, 1] * ny + r[2, 1] * nz
+        hz = r[0, 2] * nx + r[1, 2] * ny + r[2, 2] * nz
+        c_eff += depth_lookup(depth_head, hx, hy, hz)
+    return c_eff
+
+
+@numba.njit(cache=True)
 def contact(y, P, depth_cup, depth_head, mem, scratch):
     """Normal and friction force on the head for state ``y`` (after prescribed_motion).
 
@@ -219,13 +236,7 @@ def contact(y, P, depth_cup, depth_head, mem, scratch):
         return
     nx, ny, nz = ex / norm_e, ey / norm_e, ez / norm_e
     nrm[0], nrm[1], nrm[2] = nx, ny, nz
-    c_eff = P[P_CLEAR]
-    if P[P_WORN] > 0.5:
-        c_eff += depth_lookup(depth_cup, nx, ny, nz)
-        hx = r[0, 0] * nx + r[1, 0] * ny + r[2, 0] * nz
-        hy = r[0, 1] * nx + r[1, 1] * ny + r[2, 1] * nz
-        hz = r[0, 2] * nx + r[1, 2] * ny + r[2, 2] * nz
-        c_eff += depth_lookup(depth_head, hx, hy, hz)
+    c_eff = effective_clearance(P, depth_cup, depth_head, r, nx, ny, nz)
     sc[S_CEFF] = c_eff
     delta = norm_e - c_eff
     vx, vy, vz = y[3], y[4], y[5]

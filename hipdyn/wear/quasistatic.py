@@ -17,8 +17,8 @@ import math
 import numba
 import numpy as np
 
-from hipdyn.dynamics import depth_lookup, head_observer, prescribed_motion
-from hipdyn.layout import P_CLEAR, P_GRAV, P_K, P_MASS, P_WORN
+from hipdyn.dynamics import effective_clearance, head_observer, prescribed_motion
+from hipdyn.layout import P_GRAV, P_K, P_MASS
 
 
 @numba.njit(cache=True)
@@ -34,13 +34,7 @@ def _equilibrium(t, P, coef, depth_cup, depth_head, scratch, e):
         e[0], e[1], e[2] = 0.0, 0.0, 0.0
         return
     ux, uy, uz = fx / f, fy / f, fz / f
-    c_eff = P[P_CLEAR]
-    if P[P_WORN] > 0.5:
-        c_eff += depth_lookup(depth_cup, ux, uy, uz)
-        hx = r[0, 0] * ux + r[1, 0] * uy + r[2, 0] * uz
-        hy = r[0, 1] * ux + r[1, 1] * uy + r[2, 1] * uz
-        hz = r[0, 2] * ux + r[1, 2] * uy + r[2, 2] * uz
-        c_eff += depth_lookup(depth_head, hx, hy, hz)
+    c_eff = effective_clearance(P, depth_cup, depth_head, r, ux, uy, uz)
     reach = c_eff + (f / P[P_K]) ** (2.0 / 3.0)
     e[0], e[1], e[2] = reach * ux, reach * uy, reach * uz
 
