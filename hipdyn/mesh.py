@@ -9,11 +9,12 @@ spherical area; volumes ``Σ h dA`` then carry no faceting bias.
 
 from __future__ import annotations
 
-import os
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+
+from hipdyn.atomic import write_text_atomic
 
 
 @lru_cache(maxsize=8)
@@ -104,20 +105,11 @@ def cap(level: int, axis: np.ndarray, half_angle_deg: float):
     return v[kept], remap[keep_f], kept
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
 def write_obj(path: str | Path, vertices: np.ndarray, faces: np.ndarray) -> None:
     """Write a Wavefront OBJ (1-based indices) atomically."""
     lines = [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in vertices]
     lines += [f"f {a + 1} {b + 1} {c + 1}" for a, b, c in faces]
-    _atomic_write_text(Path(path), "\n".join(lines) + "\n")
+    write_text_atomic(path, "\n".join(lines) + "\n")
 
 
 def write_ply(path: str | Path, vertices: np.ndarray, faces: np.ndarray,
@@ -131,4 +123,4 @@ def write_ply(path: str | Path, vertices: np.ndarray, faces: np.ndarray,
     cols = np.column_stack([vertices] + [np.asarray(s, dtype=float) for s in scalars.values()])
     body = [" ".join(f"{x:.9g}" for x in row) for row in cols]
     body += [f"3 {a} {b} {c}" for a, b, c in faces]
-    _atomic_write_text(Path(path), "\n".join(header + body) + "\n")
+    write_text_atomic(path, "\n".join(header + body) + "\n")

@@ -26,37 +26,18 @@ from __future__ import annotations
 
 import io
 import json
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from hipdyn.atomic import write_bytes_atomic, write_text_atomic
 from hipdyn.errors import ResultsError
 
+__all__ = ["load_results", "write_bytes_atomic", "write_json_atomic", "write_npz_atomic",
+           "write_parquet_atomic", "write_text_atomic"]
+
 STATE_RUNNING, STATE_COMPLETE, STATE_FAILED = "running", "complete", "failed"
-
-
-def write_bytes_atomic(path: str | Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def write_text_atomic(path: str | Path, text: str) -> None:
-    write_bytes_atomic(path, text.encode("utf-8"))
 
 
 def _jsonable(value):

@@ -93,7 +93,7 @@ def test_sigkill_then_resume_gives_the_same_summary(case_file, reference, tmp_pa
 def _check_complete_files(out: Path) -> None:
     """Every result file that exists is whole."""
     for path in out.iterdir():
-        if path.name.endswith(".tmp"):
+        if path.name.startswith(".") and ".tmp" in path.name:
             continue  # an unfinished temporary is never a result file
         if path.suffix == ".json":
             json.loads(path.read_text())

@@ -24,18 +24,18 @@ columns are ignored.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import logging
 import math
 import os
 import re
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from hipdyn.atomic import atomic_target as _atomic_target
+from hipdyn.atomic import write_text_atomic as _write_text_atomic
 from hipdyn.errors import GaitError
 from hipdyn.gait.cycle import (
     ANGLE_NAMES,
@@ -600,37 +600,10 @@ def write_hipdyn_csv(cycle: GaitCycle, path: str | os.PathLike, *, angle_unit: s
 
 
 def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` to ``path`` via a temporary file in the same folder and a rename."""
-    with atomic_target(path) as tmp:
-        tmp.write_text(text, encoding="utf-8", newline="\n")
-    return Path(path)
+    """Write ``text`` to ``path`` atomically; a folder that cannot be written is a GaitError."""
+    return _write_text_atomic(path, text, GaitError)
 
 
-@contextlib.contextmanager
 def atomic_target(path: str | os.PathLike):
-    """Yield a temporary path next to ``path``; on success rename it onto ``path``.
-
-    Readers of ``path`` never see a half-written file; on failure the temporary
-    file is removed.  The file gets the usual permissions (0666 minus umask).
-    """
-    target = Path(path)
-    folder = target.parent if str(target.parent) else Path(".")
-    try:
-        fd, name = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.", suffix=target.suffix)
-        os.close(fd)
-    except OSError as exc:
-        raise GaitError(f"{target}: cannot write there ({exc.strerror or exc}); check that "
-                        "the folder exists and is writable") from None
-    tmp = Path(name)
-    try:
-        yield tmp
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, target)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        raise GaitError(f"{target}: cannot write the file ({exc.strerror or exc})") from None
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    """:func:`hipdyn.atomic.atomic_target` reporting failures as GaitError."""
+    return _atomic_target(path, GaitError)

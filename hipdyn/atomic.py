@@ -1,0 +1,68 @@
+"""Atomic file writing: a temporary file in the target's folder, fsync, rename.
+
+Readers never see a half-written file, and a run killed at any moment leaves
+either the previous version or the new one.  Temporary files are named
+``.<name>.<random>.tmp<suffix>`` (the suffix is kept so that writers which
+infer a format from it, such as matplotlib, still work).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from pathlib import Path
+
+from hipdyn.errors import HipdynError, ResultsError
+
+
+@contextlib.contextmanager
+def atomic_target(path: str | os.PathLike, error: type[HipdynError] = ResultsError):
+    """Yield a temporary path next to ``path``; on success fsync and rename it onto ``path``.
+
+    Parameters
+    ----------
+    path : path-like
+        Final file name.
+    error : HipdynError subclass
+        Raised (with the file name and the reason) when the folder is not writable.
+    """
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    try:
+        fd, name = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.",
+                                    suffix=f".tmp{target.suffix}")
+        os.close(fd)
+    except OSError as exc:
+        raise error(f"{target}: cannot write there ({exc.strerror or exc}); check that the "
+                    "folder exists and is writable") from None
+    tmp = Path(name)
+    try:
+        yield tmp
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, target)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise error(f"{target}: cannot write the file ({exc.strerror or exc})") from None
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_bytes_atomic(path: str | os.PathLike, data: bytes,
+                       error: type[HipdynError] = ResultsError) -> Path:
+    """Write ``data`` to ``path`` atomically; return the path."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    with atomic_target(path, error) as tmp:
+        tmp.write_bytes(data)
+    return Path(path)
+
+
+def write_text_atomic(path: str | os.PathLike, text: str,
+                      error: type[HipdynError] = ResultsError) -> Path:
+    """Write UTF-8 ``text`` (LF line ends) to ``path`` atomically; return the path."""
+    return write_bytes_atomic(path, text.encode("utf-8"), error)
