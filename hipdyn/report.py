@@ -1,0 +1,688 @@
+"""Compare result directories: metric tables, plots and a self-contained HTML report.
+
+The functions here take :class:`~hipdyn.results.Results` (or result directory
+paths, which are loaded with :func:`hipdyn.load_results`) and build
+
+* :func:`summary_table` – the numeric summary metrics of several cases side by
+  side (one row per metric, units in the row names, one column per case);
+* :func:`compare_table` – the same plus, for every case after the first, its
+  difference to and ratio with the first case (the reference);
+* :func:`parameter_table` – the case parameters (``section.key``, SI units in
+  the names) in which the cases differ;
+* figures (:func:`plot_cycle`, :func:`plot_tracks`, :func:`plot_wear_history`,
+  :func:`plot_wear_maps`) and :func:`write_html_report`, which embeds them as
+  base64 PNG in one HTML file that needs nothing else to display.
+
+Figures are built on :class:`matplotlib.figure.Figure` directly, without
+pyplot, so nothing here touches a GUI backend or global figure state (safe in
+a headless process or a Dask worker).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import logging
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from hipdyn.errors import ResultsError
+from hipdyn.results import Results, load_results, write_text_atomic
+
+log = logging.getLogger("hipdyn")
+
+#: metrics shown first, in this order; any other numeric summary entry follows
+PREFERRED_METRICS = (
+    "volumetric_wear_total_mm3_per_Mc",
+    "volumetric_wear_cup_mm3_per_Mc",
+    "volumetric_wear_head_mm3_per_Mc",
+    "linear_wear_cup_um_per_Mc",
+    "linear_wear_head_um_per_Mc",
+    "peak_contact_force_N",
+    "peak_contact_pressure_MPa",
+    "max_penetration_um",
+    "sliding_distance_mm_per_cycle",
+    "peak_friction_force_N",
+    "max_slip_speed_mm_s",
+    "track_length_head_mm",
+    "track_length_cup_mm",
+    "track_extent_head_deg",
+    "track_extent_cup_deg",
+    "mc_predicted",
+    "cycles_simulated",
+    "wall_time_s",
+    "rhs_evaluations",
+)
+
+#: summary entries that describe the case rather than measure it (shown as parameters)
+TEXT_FIELDS = ("gait", "couple", "friction_law", "mode", "path", "hipdyn_version")
+
+#: colour cycle of the plots (matplotlib's tab10)
+_COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",
+            "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
+
+#: tolerance when deciding whether two float parameters are equal
+_REL_TOL = 1e-12
+
+
+# ---- loading ---------------------------------------------------------------------------
+
+def as_results(items: Sequence[Results | str | Path]) -> list[Results]:
+    """Load every item that is a path; keep the ones that are already :class:`Results`.
+
+    Raises
+    ------
+    ResultsError
+        If a directory is missing or has no summary (message names it).
+    """
+    return [item if isinstance(item, Results) else load_results(item) for item in items]
+
+
+def case_labels(results: Sequence[Results]) -> list[str]:
+    """Short, unique column labels: the directory names, or the full paths if those clash."""
+    names = [r.path.name or str(r.path) for r in results]
+    if len(set(names)) == len(names):
+        return names
+    paths = [str(r.path) for r in results]
+    if len(set(paths)) == len(paths):
+        return paths
+    # the same directory given twice: number the repeats so the columns stay distinct
+    return [f"{p} ({k + 1})" for k, p in enumerate(paths)]
+
+
+def _check_labels(labels: Sequence[str] | None, results: Sequence[Results]) -> list[str]:
+    if labels is None:
+        return case_labels(results)
+    labels = [str(x) for x in labels]
+    if len(labels) != len(results):
+        raise ResultsError(f"{len(labels)} labels for {len(results)} result directories; "
+                           "give one label per directory")
+    if len(set(labels)) != len(labels):
+        raise ResultsError(f"labels must be unique, got {', '.join(labels)}")
+    return labels
+
+
+# ---- tables ----------------------------------------------------------------------------
+
+def is_number(value) -> bool:
+    """True for int and float values (and their numpy kinds), False for bool and the rest."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_))
+
+
+def metric_names(summaries: Sequence[dict]) -> list[str]:
+    """Numeric summary keys of all ``summaries``: :data:`PREFERRED_METRICS` first.
+
+    Parameters
+    ----------
+    summaries : sequence of mapping
+        Summary dictionaries (``summary.json`` content) or pandas Series.
+
+    Returns
+    -------
+    list of str
+        Keys whose value is a number in at least one summary; units are in the
+        names (``_N``, ``_um_per_Mc``, ...).
+    """
+    seen: dict[str, None] = {}
+    for summary in summaries:
+        for key, value in summary.items():
+            if is_number(value):
+                seen.setdefault(key, None)
+    first = [k for k in PREFERRED_METRICS if k in seen]
+    return first + [k for k in seen if k not in PREFERRED_METRICS]
+
+
+def summary_table(results: Sequence[Results | str | Path],
+                  labels: Sequence[str] | None = None):
+    """Numeric summary metrics of several cases side by side.
+
+    Parameters
+    ----------
+    results : sequence of Results or path
+        Result directories (loaded if given as paths).
+    labels : sequence of str, optional
+        Column labels; default :func:`case_labels`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``metric`` (the summary keys, units in the names), one float
+        column per case; NaN where a case lacks the metric (e.g. no wear).
+    """
+    import pandas as pd
+
+    results = as_results(results)
+    labels = _check_labels(labels, results)
+    summaries = [r.summary for r in results]
+    metrics = metric_names(summaries)
+    data = {label: [_float(s.get(m)) for m in metrics] for label, s in zip(labels, summaries,
+                                                                           strict=True)}
+    table = pd.DataFrame(data, index=pd.Index(metrics, name="metric"))
+    return table
+
+
+def _float(value) -> float:
+    return float(value) if is_number(value) else math.nan
+
+
+def compare_table(results: Sequence[Results | str | Path],
+                  labels: Sequence[str] | None = None):
+    """Summary metrics side by side with differences and ratios to the first case.
+
+    Parameters
+    ----------
+    results : sequence of Results or path
+        Two or more result directories; the first is the reference.
+    labels : sequence of str, optional
+        Column labels; default :func:`case_labels`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``metric`` (units in the names).  Columns: one per case with its
+        value, then for every later case ``"<label> - <ref>"`` (difference, in
+        the metric's unit) and ``"<label> / <ref>"`` (ratio, dimensionless;
+        NaN where the reference value is 0 or missing).
+    """
+    table = summary_table(results, labels)
+    ref = table.columns[0]
+    ref_values = table[ref]
+    nonzero = ref_values.where(ref_values != 0)
+    for label in table.columns[1:len(results)]:
+        table[f"{label} - {ref}"] = table[label] - ref_values
+    for label in table.columns[1:len(results)]:
+        table[f"{label} / {ref}"] = table[label] / nonzero
+    return table
+
+
+def parameter_table(results: Sequence[Results | str | Path],
+                    labels: Sequence[str] | None = None, *, only_differing: bool = True):
+    """Case parameters of several cases side by side.
+
+    Parameters
+    ----------
+    results : sequence of Results or path
+    labels : sequence of str, optional
+    only_differing : bool
+        Keep only the parameters whose values are not all equal.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index ``parameter``: ``section.key`` from ``case.toml`` (SI units in
+        the names) and the descriptive summary fields (:data:`TEXT_FIELDS`);
+        one object column per case.
+    """
+    import pandas as pd
+
+    results = as_results(results)
+    labels = _check_labels(labels, results)
+    flat = []
+    for r in results:
+        row = {f"{sec}.{key}": value for sec, values in r.case.items()
+               if isinstance(values, dict) for key, value in values.items()}
+        row.update({k: r.summary[k] for k in TEXT_FIELDS if k in r.summary})
+        flat.append(row)
+    keys = list(dict.fromkeys(k for row in flat for k in row))
+    rows = {}
+    for key in keys:
+        values = [row.get(key) for row in flat]
+        if only_differing and _all_equal(values):
+            continue
+        rows[key] = [_display(v) for v in values]
+    return pd.DataFrame.from_dict(rows, orient="index", columns=labels).rename_axis("parameter")
+
+
+def _display(value):
+    if isinstance(value, list):
+        return ", ".join(str(v) for v in value)
+    return "" if value is None else value
+
+
+def _all_equal(values: list) -> bool:
+    first = values[0]
+    for v in values[1:]:
+        if is_number(first) and is_number(v):
+            if not math.isclose(first, v, rel_tol=_REL_TOL, abs_tol=0.0):
+                return False
+        elif v != first:
+            return False
+    return True
+
+
+def format_table(table, digits: int = 5) -> str:
+    """Fixed-width text of a table for the terminal (``digits`` significant digits)."""
+    return table.to_string(float_format=lambda x: f"{x:.{digits}g}", na_rep="-")
+
+
+def write_table_csv(table, path: str | Path, index_label: str = "metric") -> Path:
+    """Write a table as UTF-8 CSV, atomically; the header row carries the units.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+    path : path
+    index_label : str
+        Header of the index column.
+
+    Returns
+    -------
+    Path
+    """
+    path = Path(path)
+    write_text_atomic(path, table.to_csv(index_label=index_label, float_format="%.10g"))
+    return path
+
+
+# ---- wear history ----------------------------------------------------------------------
+
+def load_wear_history(result: Results | str | Path):
+    """Cumulative wear after each geometry update, starting from (0 Mc, 0 mm³).
+
+    Parameters
+    ----------
+    result : Results or path
+
+    Returns
+    -------
+    pandas.DataFrame or None
+        ``wear_history.csv`` (columns ``Mc``, ``volumetric_wear_{head,cup,total}_mm3``,
+        ``linear_wear_{head,cup}_um``, rates per Mc, ...) with a leading row of
+        zeros at 0 Mc; None when the run computed no wear.
+    """
+    import pandas as pd
+
+    path = (result.path if isinstance(result, Results) else Path(result)) / "wear_history.csv"
+    if not path.is_file():
+        return None
+    try:
+        hist = pd.read_csv(path)
+    except (OSError, ValueError) as exc:
+        raise ResultsError(f"{path}: cannot read the wear history ({exc})") from None
+    if "Mc" not in hist.columns:
+        raise ResultsError(f"{path}: no 'Mc' column; is this a hipdyn wear_history.csv?")
+    start = {c: 0.0 for c in hist.columns if c == "Mc" or c.startswith(("volumetric_wear_",
+                                                                        "linear_wear_"))}
+    start["update"] = 0
+    return pd.concat([pd.DataFrame([start]), hist], ignore_index=True)
+
+
+# ---- geometry helpers ------------------------------------------------------------------
+
+def equal_area_projection(directions: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """Lambert azimuthal equal-area projection of unit vectors about ``centre``.
+
+    Parameters
+    ----------
+    directions : (n, 3) array
+        Unit vectors.
+    centre : (3,) array
+        Unit vector mapped to the origin.
+
+    Returns
+    -------
+    (n, 2) array
+        Plane coordinates on the unit sphere (multiply by the radius for
+        lengths).  The first axis is the component along the frame's x axis
+        (anterior) made perpendicular to ``centre``, or along z if x is
+        nearly parallel to it; areas on the sphere are preserved.
+    """
+    c = np.asarray(centre, dtype=float)
+    c = c / np.linalg.norm(c)
+    ref = np.array([1.0, 0.0, 0.0]) if abs(c[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    e1 = ref - (ref @ c) * c
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(c, e1)
+    u = np.asarray(directions, dtype=float)
+    # the antipode of the centre maps to a circle; keep the scale finite right up to it
+    k = np.sqrt(2.0 / np.maximum(1.0 + u @ c, 1e-12))
+    return np.column_stack([k * (u @ e1), k * (u @ e2)])
+
+
+def _unit_mean(vectors: np.ndarray, weights: np.ndarray | None = None) -> np.ndarray | None:
+    if len(vectors) == 0:
+        return None
+    m = np.average(vectors, axis=0, weights=weights)
+    norm = np.linalg.norm(m)
+    return m / norm if norm > 1e-9 else None
+
+
+def _measured_cycle(result: Results):
+    """Rows of the last simulated cycle (last geometry update) with its phase in % of cycle."""
+    ts = result.timeseries
+    if ts is None or len(ts) == 0 or "time_s" not in ts.columns:
+        return None
+    last = ts[ts["update"] == ts["update"].max()]
+    last = last[last["cycle"] == last["cycle"].max()].copy()
+    period = float(result.case.get("gait", {}).get("period_s", 1.0))
+    t = last["time_s"].to_numpy()
+    # output times run over (n T, (n+1) T]; map them onto (0, 100] % of the cycle
+    start = (np.ceil(t / period - 1e-9) - 1.0) * period
+    last["phase_pct"] = 100.0 * (t - start) / period
+    return last.sort_values("phase_pct")
+
+
+def _track_dirs(result: Results, surface: str) -> np.ndarray:
+    rows = _measured_cycle(result)
+    if rows is None:
+        return np.zeros((0, 3))
+    cols = [f"contact_dir_{surface}_{a}" for a in "xyz"]
+    if not all(c in rows.columns for c in cols):
+        return np.zeros((0, 3))
+    loaded = rows["contact_force_N"].to_numpy() > 0
+    return rows.loc[loaded, cols].to_numpy()
+
+
+def _surface_radius_mm(result: Results, surface: str) -> float:
+    field = result.wear.get(surface)
+    if field is not None:
+        return field.radius_m * 1e3
+    geo = result.case.get("geometry", {})
+    radius = geo.get("head_radius_m", 0.014)
+    if surface == "cup":
+        radius += geo.get("radial_clearance_m", 0.0)
+    return radius * 1e3
+
+
+def projection_centre(results: Sequence[Results], surface: str) -> np.ndarray:
+    """Common projection centre of one surface for all cases.
+
+    The mean loaded contact direction of the measured cycles; if no time
+    series is available, the depth-weighted mean wear direction; else the
+    superior axis (+y), where the ISO load presses.
+    """
+    tracks = [_track_dirs(r, surface) for r in results]
+    centre = _unit_mean(np.vstack(tracks)) if tracks else None
+    if centre is None:
+        fields = [r.wear[surface] for r in results if surface in r.wear]
+        if fields:
+            dirs = np.vstack([f.directions for f in fields])
+            w = np.concatenate([f.depth_m * f.areas_m2 for f in fields])
+            centre = _unit_mean(dirs, w) if w.sum() > 0 else None
+    return centre if centre is not None else np.array([0.0, 1.0, 0.0])
+
+
+# ---- figures ---------------------------------------------------------------------------
+
+def _figure(width_in: float, height_in: float):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width_in, height_in), dpi=100, layout="constrained")
+
+
+def _colour(k: int) -> str:
+    return _COLOURS[k % len(_COLOURS)]
+
+
+def plot_cycle(results: Sequence[Results], labels: Sequence[str]):
+    """Contact force and slip speed over the last simulated gait cycle of each case.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two panels sharing the x axis (% of the gait cycle): contact force [N]
+        and slip speed [mm/s].
+    """
+    fig = _figure(8.0, 5.5)
+    ax_f, ax_v = fig.subplots(2, 1, sharex=True)
+    for k, (r, label) in enumerate(zip(results, labels, strict=True)):
+        rows = _measured_cycle(r)
+        if rows is None:
+            continue
+        ax_f.plot(rows["phase_pct"], rows["contact_force_N"], color=_colour(k), lw=1.2,
+                  label=label)
+        ax_v.plot(rows["phase_pct"], rows["slip_speed_mm_s"], color=_colour(k), lw=1.2)
+    ax_f.set_ylabel("contact force [N]")
+    ax_v.set_ylabel("slip speed [mm/s]")
+    ax_v.set_xlabel("gait cycle [%] (last simulated cycle)")
+    ax_v.set_xlim(0, 100)
+    ax_f.legend(fontsize="small", loc="best")
+    for ax in (ax_f, ax_v):
+        ax.grid(alpha=0.3)
+    return fig
+
+
+def plot_tracks(results: Sequence[Results], labels: Sequence[str]):
+    """Contact tracks on the head (femur frame) and the cup (pelvis frame).
+
+    Each loaded sample of the last simulated cycle is projected with
+    :func:`equal_area_projection` about the common :func:`projection_centre`
+    of its surface and scaled by the surface radius, so the axes are lengths
+    on the bearing surface in mm (exact at the centre, area-true everywhere).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = _figure(10.0, 4.8)
+    axes = fig.subplots(1, 2)
+    for ax, surface, frame in zip(axes, ("head", "cup"), ("femur", "pelvis"), strict=True):
+        centre = projection_centre(results, surface)
+        for k, (r, label) in enumerate(zip(results, labels, strict=True)):
+            u = _track_dirs(r, surface)
+            if len(u) == 0:
+                continue
+            xy = equal_area_projection(u, centre) * _surface_radius_mm(r, surface)
+            ax.plot(xy[:, 0], xy[:, 1], color=_colour(k), lw=0.8, alpha=0.9, label=label)
+            ax.plot(xy[0, 0], xy[0, 1], "o", color=_colour(k), ms=4)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"{surface} track ({frame} frame)")
+        ax.set_xlabel("x′ on the surface [mm]")
+        ax.set_ylabel("y′ on the surface [mm]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize="small", loc="best")
+    fig.suptitle("equal-area projection about the mean contact direction; dot = cycle start",
+                 fontsize="small")
+    return fig
+
+
+def plot_wear_history(results: Sequence[Results], labels: Sequence[str]):
+    """Cumulative volumetric wear [mm³] against millions of cycles, from wear_history.csv.
+
+    Solid: total (head + cup); dashed: cup; dotted: head.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or None
+        None when no case computed wear.
+    """
+    hists = [load_wear_history(r) for r in results]
+    if all(h is None for h in hists):
+        return None
+    fig = _figure(8.0, 4.5)
+    ax = fig.subplots()
+    for k, (h, label) in enumerate(zip(hists, labels, strict=True)):
+        if h is None:
+            continue
+        c = _colour(k)
+        ax.plot(h["Mc"], h["volumetric_wear_total_mm3"], "-o", color=c, ms=3,
+                label=f"{label} total")
+        ax.plot(h["Mc"], h["volumetric_wear_cup_mm3"], "--", color=c, lw=1)
+        ax.plot(h["Mc"], h["volumetric_wear_head_mm3"], ":", color=c, lw=1)
+    ax.set_xlabel("cycles [Mc = 10⁶ cycles]")
+    ax.set_ylabel("cumulative volumetric wear [mm³]")
+    ax.set_title("wear: total (solid), cup (dashed), head (dotted)", fontsize="medium")
+    ax.set_xlim(left=0)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small", loc="best")
+    return fig
+
+
+def _map_geometry(field, centre: np.ndarray):
+    """Projected nodes [mm] and the faces wholly on the hemisphere about ``centre``."""
+    keep = field.directions @ centre >= 0.0
+    faces = field.faces[np.all(keep[field.faces], axis=1)]
+    remap = -np.ones(len(keep), dtype=np.int64)
+    remap[keep] = np.arange(int(keep.sum()))
+    xy = equal_area_projection(field.directions[keep], centre) * field.radius_m * 1e3
+    return xy, remap[faces], keep
+
+
+def _worn_window(maps: list, vmax_um: float, pad_mm: float = 2.0):
+    """Square plot limits [mm] around every node worn deeper than 2 % of ``vmax_um``."""
+    pts = [xy[depth >= 0.02 * vmax_um] for xy, _, depth in maps]
+    pts = np.vstack([p for p in pts if len(p)] or [np.zeros((0, 2))])
+    if len(pts) == 0:
+        return None
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    half = max(float((hi - lo).max()) / 2.0 * 1.2, 3.0) + pad_mm
+    mid = (lo + hi) / 2.0
+    return (mid[0] - half, mid[0] + half), (mid[1] - half, mid[1] + half)
+
+
+def plot_wear_maps(results: Sequence[Results], labels: Sequence[str]):
+    """Wear depth [µm] on the head and the cup of every case (one row per case).
+
+    Each surface is shown in the equal-area projection about its
+    :func:`projection_centre` (axes in mm on the surface), zoomed on the worn
+    area (common window per surface), with one colour scale per surface
+    shared by all cases so that rows compare directly.  Faces are coloured by
+    the mean depth of their three nodes.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or None
+        None when no case has a wear field.
+    """
+    from matplotlib.tri import Triangulation
+
+    with_wear = [(r, label) for r, label in zip(results, labels, strict=True) if r.wear]
+    if not with_wear:
+        return None
+    fig = _figure(9.0, 0.6 + 3.4 * len(with_wear))
+    axes = fig.subplots(len(with_wear), 2, squeeze=False)
+    for col, surface in enumerate(("head", "cup")):
+        centre = projection_centre([r for r, _ in with_wear], surface)
+        maps = {}
+        for row, (r, _) in enumerate(with_wear):
+            field = r.wear.get(surface)
+            if field is not None:
+                xy, faces, keep = _map_geometry(field, centre)
+                maps[row] = (xy, faces, field.depth_m[keep] * 1e6)
+        vmax = max((float(d.max(initial=0.0)) for _, _, d in maps.values()), default=0.0)
+        vmax = vmax if vmax > 0 else 1.0
+        window = _worn_window(list(maps.values()), vmax)
+        mappable = None
+        for row, (_, label) in enumerate(with_wear):
+            ax = axes[row, col]
+            if row not in maps:
+                ax.set_axis_off()
+                continue
+            xy, faces, depth_um = maps[row]
+            if window is not None:
+                # drawing only the faces in view keeps a level-6 mesh quick to render
+                inside = ((xy[:, 0] >= window[0][0]) & (xy[:, 0] <= window[0][1])
+                          & (xy[:, 1] >= window[1][0]) & (xy[:, 1] <= window[1][1]))
+                faces = faces[np.any(inside[faces], axis=1)]
+            tri = Triangulation(xy[:, 0], xy[:, 1], faces)
+            mappable = ax.tripcolor(tri, facecolors=depth_um[faces].mean(axis=1),
+                                    cmap="viridis", vmin=0.0, vmax=vmax, edgecolors="none")
+            if window is not None:
+                ax.set_xlim(*window[0])
+                ax.set_ylim(*window[1])
+            ax.set_aspect("equal")
+            ax.set_title(f"{label}: {surface} (max {depth_um.max(initial=0.0):.3g} µm)",
+                         fontsize="small")
+            ax.set_xlabel("x′ [mm]", fontsize="small")
+            ax.set_ylabel("y′ [mm]", fontsize="small")
+            ax.tick_params(labelsize="small")
+        if mappable is not None:
+            fig.colorbar(mappable, ax=axes[:, col].tolist(), location="bottom", shrink=0.8,
+                         aspect=30, label=f"{surface} wear depth [µm]")
+    return fig
+
+
+def figure_png(fig) -> bytes:
+    """PNG bytes of a figure (100 dpi)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    return buf.getvalue()
+
+
+# ---- HTML ------------------------------------------------------------------------------
+
+_CSS = """
+body { font-family: sans-serif; margin: 1.5em; color: #222; }
+table { border-collapse: collapse; font-size: 0.85em; margin-bottom: 1.5em; }
+th, td { border: 1px solid #ccc; padding: 2px 6px; text-align: right; }
+th { background: #f0f0f0; }
+td:first-child, th:first-child { text-align: left; }
+img { max-width: 100%; border: 1px solid #ddd; margin-bottom: 1em; }
+.note { color: #555; font-size: 0.9em; }
+"""
+
+
+def html_page(title: str, body: str) -> str:
+    """A complete HTML5 document with hipdyn's inline style sheet (no external files)."""
+    return (f"<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n"
+            f"<title>{html.escape(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
+            f"<h1>{html.escape(title)}</h1>\n{body}\n</body>\n</html>\n")
+
+
+def html_table(table, digits: int = 5) -> str:
+    """HTML of a DataFrame with ``digits`` significant digits for floats."""
+    return table.to_html(float_format=lambda x: f"{x:.{digits}g}", na_rep="–", border=0)
+
+
+def _png_tag(fig, alt: str) -> str:
+    data = base64.b64encode(figure_png(fig)).decode("ascii")
+    return f'<img alt="{html.escape(alt)}" src="data:image/png;base64,{data}">'
+
+
+def write_html_report(results: Sequence[Results | str | Path], path: str | Path,
+                      labels: Sequence[str] | None = None, title: str = "hipdyn comparison"
+                      ) -> Path:
+    """Write a self-contained HTML comparison of several cases.
+
+    The page holds the parameters in which the cases differ, the metric table
+    of :func:`compare_table`, and the figures (contact force and slip speed,
+    contact tracks, cumulative wear, wear maps) embedded as base64 PNG; it
+    references no other file and no network resource.
+
+    Parameters
+    ----------
+    results : sequence of Results or path
+        The first case is the reference for differences and ratios.
+    path : path
+        Output file (written atomically).
+    labels : sequence of str, optional
+    title : str
+
+    Returns
+    -------
+    Path
+    """
+    results = as_results(results)
+    labels = _check_labels(labels, results)
+    params = parameter_table(results, labels)
+    table = compare_table(results, labels)
+    sources = "".join(f"<li><b>{html.escape(label)}</b>: {html.escape(str(r.path))}</li>"
+                      for label, r in zip(labels, results, strict=True))
+    parts = [f"<p class=\"note\">Reference case: <b>{html.escape(labels[0])}</b>. Differences "
+             "are in the metric's unit (named in the row), ratios are dimensionless; "
+             "Mc = 10⁶ gait cycles.</p>", f"<ul>{sources}</ul>",
+             "<h2>Parameters that differ</h2>",
+             html_table(params) if len(params) else "<p>None: the cases have the same inputs.</p>",
+             "<h2>Metrics</h2>", html_table(table)]
+    figures = (
+        ("Contact force and slip speed over the gait cycle", plot_cycle),
+        ("Contact tracks", plot_tracks),
+        ("Wear against cycles (wear_history.csv)", plot_wear_history),
+        ("Wear maps", plot_wear_maps),
+    )
+    for heading, make in figures:
+        fig = make(results, labels)
+        if fig is None:
+            parts.append(f"<h2>{html.escape(heading)}</h2><p>No wear was computed.</p>")
+            continue
+        parts.append(f"<h2>{html.escape(heading)}</h2>{_png_tag(fig, heading)}")
+    path = Path(path)
+    write_text_atomic(path, html_page(title, "\n".join(parts)))
+    log.info("comparison report written to %s", path)
+    return path

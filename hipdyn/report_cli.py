@@ -1,0 +1,110 @@
+"""``hipdyn compare`` and ``hipdyn sweep``: command-line front ends of report and sweep.
+
+:func:`register` adds both sub-commands to the ``hipdyn`` parser
+(:func:`hipdyn.cli.build_parser` calls it).  The work is in
+:mod:`hipdyn.report` and :mod:`hipdyn.sweep`; this module parses, calls and
+prints.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from hipdyn.errors import HipdynError
+
+
+def cmd_compare(args) -> int:
+    """Print the comparison table; write the CSV and the HTML report if asked."""
+    from hipdyn.report import (
+        as_results,
+        compare_table,
+        format_table,
+        parameter_table,
+        write_html_report,
+        write_table_csv,
+    )
+
+    results = as_results(args.dirs)
+    labels = args.labels
+    table = compare_table(results, labels)
+    params = parameter_table(results, labels)
+    if len(params):
+        print("parameters that differ (SI units in the names):")
+        print(format_table(params, args.digits))
+        print()
+    print(f"metrics (units in the names; differences and ratios to {table.columns[0]}):")
+    print(format_table(table, args.digits))
+    if args.csv:
+        print(f"table written to {write_table_csv(table, args.csv)}")
+    if args.html:
+        print(f"report written to {write_html_report(results, args.html, labels)}")
+    return 0
+
+
+def cmd_sweep(args) -> int:
+    """Run a sweep; print its short table; exit 1 if any case failed."""
+    from hipdyn.report import format_table
+    from hipdyn.sweep import load_sweep, run_sweep, summary_columns
+
+    if args.workers is not None and args.workers < 1:
+        raise HipdynError(f"--workers {args.workers}: need at least 1 worker process")
+    if args.scheduler and args.workers is not None:
+        raise HipdynError("--workers sets the size of the local cluster; with --scheduler the "
+                          "existing cluster's workers are used, so give only one of them")
+    sweep = load_sweep(args.sweep)
+    out = Path(args.out) if args.out else Path(f"{Path(args.sweep).stem}-results")
+    if args.dry_run:
+        print(f"sweep {sweep.name}: {len(sweep.cases)} cases (result directories under "
+              f"{out}/cases/)")
+        for sc in sweep.cases:
+            note = f"  INVALID: {sc.error}" if sc.case is None else ""
+            print(f"  {sc.name}{note}")
+        return 0
+    result = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler,
+                       progress=not args.quiet and sys.stderr.isatty(), plots=not args.no_plots)
+    if not args.quiet:
+        table = result.table
+        print(f"sweep {sweep.name}: {len(table)} cases in {result.out_dir}: "
+              f"{len(table) - result.n_failed} complete ({result.n_reused} from an earlier "
+              f"run), {result.n_failed} failed; {result.wall_time_s:.1f} s")
+        print(format_table(table[summary_columns(sweep, table)].set_index("case"), 4))
+        for _, row in table[table["status"] == "failed"].iterrows():
+            print(f"  failed: {row['case']}: {row['error']}")
+        print(f"table: {result.files['csv']} and {result.files['parquet']}; "
+              f"plots: {result.files['index']}")
+    return 1 if result.n_failed else 0
+
+
+def register(sub) -> None:
+    """Add ``compare`` and ``sweep`` to the ``hipdyn`` sub-command parsers."""
+    p = sub.add_parser(
+        "compare", help="compare result directories side by side",
+        description="Summary metrics of several result directories side by side (units in "
+                    "the row names), with differences and ratios to the first one. Optionally "
+                    "a CSV of the table and a self-contained HTML report with plots.")
+    p.add_argument("dirs", nargs="+", metavar="DIR", help="result directories (first = reference)")
+    p.add_argument("--labels", nargs="+", metavar="LABEL",
+                   help="column labels, one per DIR (default: the directory names)")
+    p.add_argument("--csv", metavar="FILE", help="write the metric table as CSV")
+    p.add_argument("--html", metavar="FILE", help="write a self-contained HTML report")
+    p.add_argument("--digits", type=int, default=5, help="significant digits shown (default 5)")
+    p.set_defaults(func=cmd_compare)
+
+    s = sub.add_parser(
+        "sweep", help="run a parameter sweep in parallel (Dask)",
+        description="Run every case of SWEEP.toml on a Dask cluster (by default a local one on "
+                    "127.0.0.1), one result directory per case; write a table (sweep.csv, "
+                    "sweep.parquet), plots and index.html. Cases already complete with the "
+                    "same inputs are not run again. Exit code 1 if any case failed.")
+    s.add_argument("sweep", metavar="SWEEP.toml", help="sweep file (see docs/compare_sweep.md)")
+    s.add_argument("--out", metavar="DIR", help="output directory (default: <SWEEP>-results)")
+    s.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes of the local cluster (default: number of CPUs)")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="use the Dask scheduler at ADDRESS (e.g. tcp://127.0.0.1:8786) instead "
+                        "of a local cluster; its workers must see the output directory")
+    s.add_argument("--dry-run", action="store_true", help="list the cases and exit")
+    s.add_argument("--no-plots", action="store_true", help="write the table only")
+    s.add_argument("--quiet", action="store_true", help="print nothing on success")
+    s.set_defaults(func=cmd_sweep)
