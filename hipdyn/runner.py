@@ -104,6 +104,8 @@ class CaseRunner:
         w = case.wear
         self.n_updates = max(1, math.ceil(w.horizon_Mc / w.update_interval_Mc - 1e-9))
         self.quasistatic = case.run.mode == "quasistatic"
+        self.warnings: list[str] = []
+        self._last_state = np.zeros(6)
         # equilibrium has no transient to settle: no warm-up cycles in quasi-static mode
         self.warmup = w.warmup_cycles if (w.enabled and not self.quasistatic) else 0
         self.cycles_per_update = self.warmup + case.run.cycles
@@ -169,7 +171,32 @@ class CaseRunner:
             if bar is not None:
                 bar.update(1)
         n = len(measured)
+        self._last_state = sim.y.copy()
         return measured, dh_head / n, dh_cup / n
+
+    def _coal_check(self) -> dict:
+        """coal on the worn cup mesh against the analytic worn-cup depth, at the last state.
+
+        An independent check of the geometry the hot loop uses.  Unworn, the two
+        agree within the mesh's chord sag (reported alongside).  Worn, coal's
+        deepest overlap of the head sphere with the cup mesh exceeds the point-wise
+        depth ``|e| − c − h_cup(n)``: the enlarged-clearance model of PHYSICS.md §2
+        lets the head sink into a dimple narrower than itself, and coal sees the
+        dimple's rim overlap the head.  The history records both so the size of
+        that modelling error is visible per geometry update.
+        """
+        from hipdyn.contact.proximity import CupProximity
+        from hipdyn.dynamics import depth_lookup
+
+        e = self._last_state[:3]
+        n = e / np.linalg.norm(e)
+        h_cup = depth_lookup(self.cup.derived()["grid"], *n)
+        analytic = np.linalg.norm(e) - self.case.geometry.radial_clearance_m - h_cup
+        prox = CupProximity(self.cup, self.case.geometry.head_radius_m)
+        depth, _ = prox.penetration(e)
+        return {"coal_max_overlap_um": depth * M_TO_UM,
+                "analytic_cup_penetration_um": analytic * M_TO_UM,
+                "cup_mesh_sag_um": prox.max_sag() * M_TO_UM}
 
     # -- the run -----------------------------------------------------------------------
 
@@ -199,7 +226,8 @@ class CaseRunner:
                     self.cup.add_depth(inc_cup * d_mc * CYCLES_PER_MC)
                 st.mc_done += d_mc
                 st.update = u + 1
-                st.history.append(self._history_row(st, measured, inc_head, inc_cup))
+                st.history.append({**self._history_row(st, measured, inc_head, inc_cup),
+                                   **self._coal_check()})
                 if w.enabled and st.update < self.n_updates:
                     self._checkpoint(st)
             if not last:
@@ -300,6 +328,12 @@ class CaseRunner:
             "peak_load_N": self.gait.peak_force_N(),
         }
         summary.update(_track_metrics(frame[frame["update"] == st.update - 1], case))
+        if summary.get("rim_margin_min_deg", 1.0) < 0:
+            self.warnings.append(
+                f"edge loading: the Hertz patch crosses the cup rim by "
+                f"{-summary['rim_margin_min_deg']:.1f}° (cup inclination "
+                f"{case.geometry.cup_inclination_deg}°); the spherical contact model does not "
+                "hold there")
         if case.wear.enabled:
             mc = st.mc_done
             h, c = self.head, self.cup
@@ -320,7 +354,7 @@ class CaseRunner:
                 self._write_wear(surf, mc)
             history = pd.DataFrame(st.history).to_csv(index=False)
             write_text_atomic(out / "wear_history.csv", history)
-        summary["warnings"] = case_warnings(case)
+        summary["warnings"] = case_warnings(case) + self.warnings
         write_json_atomic(out / "summary.json", summary)
         set_state(out, STATE_COMPLETE, updates=st.update)
         ckpt = out / "checkpoint.npz"
@@ -368,6 +402,13 @@ def _track_metrics(frame, case: Case) -> dict:
         spread = np.degrees(np.arccos(np.clip(u @ mean, -1, 1))).max()
         out[f"track_length_{name}_mm"] = float(length * 1e3) / max(frame["cycle"].nunique(), 1)
         out[f"track_extent_{name}_deg"] = float(spread)
+    # distance of the patch edge from the cup rim: half angle − angle(n, axis) − a/R
+    n = frame[[f"contact_dir_cup_{a}" for a in "xyz"]].to_numpy()
+    if len(n):
+        axis = cup_axis(g.cup_inclination_deg, g.cup_anteversion_deg)
+        from_axis = np.degrees(np.arccos(np.clip(n @ axis, -1, 1)))
+        patch = np.degrees(frame["contact_radius_mm"].to_numpy() * 1e-3 / g.head_radius_m)
+        out["rim_margin_min_deg"] = float(np.min(g.cup_half_angle_deg - from_axis - patch))
     return out
 
 

@@ -69,10 +69,10 @@ class CupProximity:
         return float(coal.distance(self.cup.bvh(), self._identity, self._sphere, pose, req, res))
 
     def max_sag(self) -> float:
-        """Largest distance [m] between the sphere and a facet plane (chord sag)."""
-        v = self.cup.derived()["vertices"]
+        """Largest distance [m] between the unworn sphere and a facet plane (chord sag)."""
+        v = self.cup.directions * self.cup.radius_m
         p = v[self.cup.faces]
         n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
         n /= np.linalg.norm(n, axis=1, keepdims=True)
         plane = np.abs(np.einsum("ij,ij->i", n, p[:, 0]))
-        return float(self.cup.radius_m + self.cup.depth_m.max(initial=0.0) - plane.min())
+        return float(self.cup.radius_m - plane.min())
