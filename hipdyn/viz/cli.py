@@ -1,0 +1,111 @@
+"""``hipdyn view``: the browser 3D viewer, static HTML and PNG wear maps.
+
+Registered into the ``hipdyn`` command line by :func:`register`.  Importing
+this module is cheap (no meshcat, Pinocchio or matplotlib) because the main
+parser imports it on every ``hipdyn`` call.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+
+DEFAULTS = {"colormap": "viridis", "explode_mm": 40.0, "motion_scale": 20.0, "map_extent": 90.0}
+
+
+def register(sub) -> None:
+    """Add the ``view`` sub-command to the ``hipdyn`` subparsers ``sub``."""
+    p = sub.add_parser(
+        "view", help="inspect a result directory in the browser (3D), as HTML or as PNG maps",
+        description="Show a result directory: head and cup with wear depth as colour, the "
+                    "contact tracks T-Head and T-Cup, and the gait animation. Without --html/"
+                    "--png, serve a live Meshcat viewer on 127.0.0.1 until Ctrl-C.")
+    p.add_argument("result_dir", metavar="DIR", help="result directory of 'hipdyn run'")
+    out = p.add_argument_group("outputs (no server is started when one is given)")
+    out.add_argument("--html", metavar="FILE", help="write a self-contained static HTML scene")
+    out.add_argument("--png", metavar="FILE",
+                     help="write both wear maps (equal-area projection) as a PNG figure")
+    srv = p.add_argument_group("live viewer")
+    srv.add_argument("--port", type=int, default=None,
+                     help="HTTP port on 127.0.0.1 (default: a free one)")
+    srv.add_argument("--host", default="127.0.0.1",
+                     help="bind address (default 127.0.0.1; anything else exposes the viewer)")
+    srv.add_argument("--open", action="store_true", help="open the viewer in the default browser")
+    look = p.add_argument_group("appearance")
+    look.add_argument("--colormap", default=DEFAULTS["colormap"],
+                      help="matplotlib colormap for wear depth (default %(default)s)")
+    look.add_argument("--explode", type=float, default=DEFAULTS["explode_mm"], metavar="MM",
+                      help="pull the femur this far out of the cup [mm] (0: assembled; "
+                           "default %(default)g)")
+    look.add_argument("--motion-scale", type=float, default=DEFAULTS["motion_scale"],
+                      metavar="X", help="exaggerate the head-centre micro-motion X times "
+                                        "(default %(default)g)")
+    look.add_argument("--depth-scale", type=float, default=None, metavar="X",
+                      help="draw wear depth X times deeper as shape (default: the 1-2-5 factor "
+                           "showing the largest depth as ~0.5 mm; 0: unworn spheres)")
+    look.add_argument("--no-colorbar", action="store_true", help="no colour bar in the 3D scene")
+    look.add_argument("--no-tracks", action="store_true", help="no contact tracks")
+    look.add_argument("--no-play", action="store_true", help="do not start the gait animation")
+    look.add_argument("--map-extent", type=float, default=DEFAULTS["map_extent"], metavar="DEG",
+                      help="angular radius of the PNG maps about their centres "
+                           "(default %(default)g)")
+    p.set_defaults(func=cmd_view)
+
+
+def _scene_options(args):
+    from hipdyn.viz.scene import SceneOptions
+
+    return SceneOptions(colormap=args.colormap, explode_mm=args.explode,
+                        motion_scale=args.motion_scale, depth_scale=args.depth_scale,
+                        colorbar=not args.no_colorbar, tracks=not args.no_tracks,
+                        play=not args.no_play)
+
+
+def cmd_view(args) -> int:
+    """Run ``hipdyn view``; returns the exit code."""
+    from hipdyn.viz.data import load_view_data
+
+    options = _scene_options(args)
+    options.check()
+    data = load_view_data(args.result_dir)
+    if args.html or args.png:
+        if args.png:
+            from hipdyn.viz.maps import save_wear_maps
+
+            path = save_wear_maps(data, args.png, colormap=args.colormap,
+                                  extent_deg=args.map_extent, tracks=not args.no_tracks)
+            print(f"hipdyn: wear maps written to {path}")
+        if args.html:
+            from hipdyn.viz.export import export_html
+
+            path = export_html(data, args.html, options)
+            print(f"hipdyn: scene written to {path} (opens offline)")
+        return 0
+    from hipdyn.viz.server import LiveViewer
+
+    viewer = LiveViewer(port=args.port, host=args.host)
+    try:
+        viewer.show(data, options)
+        print(f"hipdyn viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
+        if args.open:
+            viewer.open_browser()
+        wait_for_stop()
+    finally:
+        viewer.close()
+    print("hipdyn viewer: stopped", flush=True)
+    return 0
+
+
+def wait_for_stop(poll_s: float = 0.5) -> None:
+    """Block until Ctrl-C (SIGINT) or SIGTERM; both end the viewer cleanly."""
+    stop = threading.Event()
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set()) if in_main else None
+    try:
+        while not stop.wait(poll_s):
+            pass
+    except KeyboardInterrupt:
+        pass
+    finally:
+        if in_main:
+            signal.signal(signal.SIGTERM, previous)

@@ -1,0 +1,307 @@
+"""The live Meshcat server: in-process, bound to 127.0.0.1, stopped cleanly.
+
+``meshcat.Visualizer()`` would start ``meshcat.servers.zmqserver`` as a
+subprocess whose tornado server listens on **all interfaces** and which
+survives a SIGKILL of its parent (API_NOTES.md §5.1, §6).  hipdyn instead
+runs the same bridge class in a daemon thread of its own process:
+
+* the HTTP/WebSocket port binds to ``host`` (default 127.0.0.1) on a given
+  port or one the OS picks (port 0), never a guessed range;
+* the ZMQ command socket always binds to 127.0.0.1 on an OS-chosen port —
+  it accepts drawing commands from anyone who can reach it;
+* :meth:`LiveViewer.close` closes the browser connections, both listening
+  sockets and the event loop, and joins the thread; the thread is a daemon,
+  so even a killed interpreter leaves no server process behind.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import ipaddress
+import logging
+import threading
+import webbrowser
+from pathlib import Path
+
+from hipdyn.results import Results
+from hipdyn.viz._meshcat import SceneTree, ViewerWindow, Visualizer, ZMQWebSocketBridge
+from hipdyn.viz.data import ViewData, ViewerError, load_view_data
+from hipdyn.viz.scene import SceneInfo, SceneOptions, draw_scene
+
+log = logging.getLogger("hipdyn")
+
+LOCALHOST = "127.0.0.1"
+#: how long a drawing command may wait for the bridge's reply [ms]
+ZMQ_TIMEOUT_MS = 15_000
+START_TIMEOUT_S = 10.0
+
+
+def _quiet_handler_class():
+    """meshcat's WebSocket handler, logging (debug) instead of printing to stderr."""
+    from meshcat.servers.zmqserver import WebSocketHandler
+
+    class QuietWebSocketHandler(WebSocketHandler):
+        def open(self):
+            self.bridge.websocket_pool.add(self)
+            log.debug("viewer: browser connected")
+            self.bridge.send_scene(self)
+
+        def on_close(self):
+            self.bridge.websocket_pool.discard(self)
+            log.debug("viewer: browser disconnected")
+
+    return QuietWebSocketHandler
+
+
+def _log_request(handler) -> None:
+    # tornado's default access log warns on every 404 (the browser's favicon request)
+    log.debug("viewer: %d %s", handler.get_status(), handler._request_summary())
+
+
+class LocalBridge(ZMQWebSocketBridge):
+    """meshcat's ZMQ ↔ WebSocket bridge, bound where it is told.
+
+    The base ``__init__`` is replaced because it binds the web server on all
+    interfaces and probes ports from 7000 upwards; everything else (scene
+    tree, WebSocket handlers, static files, ``get_scene``) is meshcat's.
+    Construct it inside the thread whose event loop will run it.
+
+    Parameters
+    ----------
+    host : str
+        Address of the HTTP/WebSocket server.
+    port : int
+        Its port; 0 lets the OS choose a free one.
+    """
+
+    def __init__(self, host: str = LOCALHOST, port: int = 0):
+        import tornado.ioloop
+        import zmq
+        from tornado.httpserver import HTTPServer
+        from tornado.netutil import bind_sockets
+
+        self.host = host
+        self.websocket_pool = set()
+        self.tree = SceneTree()
+        self.app = self.make_app()
+        self.ioloop = tornado.ioloop.IOLoop.current()
+        # a private context (meshcat shares one per class): terminating it at
+        # shutdown waits until the ZMQ port is really released
+        self.context = zmq.Context()
+        # "*" = a port the OS picks; LAST_ENDPOINT tells which
+        self.zmq_socket, self.zmq_stream, _ = self.setup_zmq(f"tcp://{LOCALHOST}:*")
+        self.zmq_url = self.zmq_socket.getsockopt_string(zmq.LAST_ENDPOINT)
+        try:
+            sockets = bind_sockets(port, address=host)
+        except OSError as exc:
+            self.zmq_stream.close(linger=0)
+            self.context.term()
+            raise ViewerError(f"cannot listen on {host}:{port} ({exc.strerror}); choose another "
+                              "--port, or omit it to use a free one") from None
+        self.http_server = HTTPServer(self.app)
+        self.http_server.add_sockets(sockets)
+        self.fileserver_port = sockets[0].getsockname()[1]
+        shown = f"[{host}]" if ":" in host else host
+        self.web_url = f"http://{shown}:{self.fileserver_port}/static/"
+
+    def make_app(self):
+        import tornado.web
+        from meshcat.servers.zmqserver import VIEWER_HTML, VIEWER_ROOT, StaticFileHandlerNoCache
+
+        return tornado.web.Application([
+            (r"/static/(.*)", StaticFileHandlerNoCache,
+             {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}),
+            (r"/", _quiet_handler_class(), {"bridge": self}),
+        ], log_function=_log_request)
+
+    def shutdown(self) -> None:
+        """Close connections and sockets and stop the loop (call in the loop's thread)."""
+        self.http_server.stop()
+        for ws in list(self.websocket_pool):
+            ws.close()
+        self.zmq_stream.close(linger=0)
+        self.ioloop.stop()
+
+
+class _ClientWindow(ViewerWindow):
+    """A meshcat window on an already running bridge.
+
+    meshcat's own ``__init__`` prints the URL and asks the server for it over
+    ZMQ (which, per its own comment, can upset the server until reconnect);
+    the URL is known here, and printing is the CLI's business.
+    """
+
+    def __init__(self, zmq_url: str, web_url: str):
+        import zmq
+
+        self.server_proc = None
+        self.zmq_url, self.web_url = zmq_url, web_url
+        self.context = zmq.Context()  # private, see LocalBridge
+        self.connect_zmq()
+        # a dead bridge must not hang the caller forever in recv()
+        self.zmq_socket.setsockopt(zmq.RCVTIMEO, ZMQ_TIMEOUT_MS)
+        self.zmq_socket.setsockopt(zmq.LINGER, 0)
+
+    def close(self) -> None:
+        self.zmq_socket.close(linger=0)
+        self.context.term()
+
+
+def is_loopback(host: str) -> bool:
+    """True for 127.0.0.0/8, ::1 and "localhost"."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+class LiveViewer:
+    """A running Meshcat server in this process, with a visualizer connected.
+
+    Use as a context manager or call :meth:`close`.
+
+    Parameters
+    ----------
+    port : int, optional
+        HTTP port; None or 0 picks a free one.
+    host : str
+        Bind address of the web server; anything but a loopback address
+        exposes the viewer to the network and is logged as a warning.
+
+    Attributes
+    ----------
+    url : str
+        ``http://127.0.0.1:PORT/static/``.
+    port : int
+    zmq_url : str
+    vis : meshcat.Visualizer
+    info : SceneInfo or None
+        Set by :meth:`show`.
+    """
+
+    def __init__(self, port: int | None = None, host: str = LOCALHOST):
+        if not is_loopback(host):
+            log.warning("viewer listens on %s: reachable from other machines", host)
+        self._ready = threading.Event()
+        self._error: BaseException | None = None
+        self._bridge: LocalBridge | None = None
+        self._thread = threading.Thread(target=self._run, args=(host, int(port or 0)),
+                                        name="hipdyn-meshcat", daemon=True)
+        self._thread.start()
+        if not self._ready.wait(START_TIMEOUT_S):
+            raise ViewerError(f"the viewer server did not start within {START_TIMEOUT_S:g} s")
+        if self._error is not None:
+            self._thread.join()
+            raise self._error
+        bridge = self._bridge
+        self.url, self.port, self.zmq_url = bridge.web_url, bridge.fileserver_port, bridge.zmq_url
+        self._window = _ClientWindow(self.zmq_url, self.url)
+        self.vis = Visualizer(window=self._window)
+        self.info: SceneInfo | None = None
+        self._closed = False
+        log.info("viewer at %s", self.url)
+
+    def _run(self, host: str, port: int) -> None:
+        loop = asyncio.new_event_loop()
+        asyncio.set_event_loop(loop)
+        try:
+            self._bridge = LocalBridge(host, port)
+        except BaseException as exc:  # reported to the constructor, which re-raises it
+            self._error = exc
+            self._ready.set()
+            loop.close()
+            return
+        self._ready.set()
+        try:
+            self._bridge.run()
+        finally:
+            # all_fds: also closes the accepted connections tornado still holds
+            self._bridge.ioloop.close(all_fds=True)
+            self._bridge.context.term()
+
+    @property
+    def connected_browsers(self) -> int:
+        """Number of open WebSocket connections."""
+        return len(self._bridge.websocket_pool) if self._bridge else 0
+
+    def show(self, source: str | Path | Results | ViewData,
+             options: SceneOptions | None = None) -> SceneInfo:
+        """Draw a result directory (replacing what was shown)."""
+        import zmq
+
+        try:
+            self.info = draw_scene(self.vis, load_view_data(source), options or SceneOptions())
+        except zmq.error.Again:
+            raise ViewerError("the viewer server stopped answering") from None
+        return self.info
+
+    def open_browser(self) -> bool:
+        """Open :attr:`url` in the default browser (a new tab)."""
+        return webbrowser.open(self.url, new=2)
+
+    def close(self) -> None:
+        """Stop the server and release both ports (idempotent)."""
+        if getattr(self, "_closed", True):
+            return
+        self._closed = True
+        self._window.close()
+        bridge = self._bridge
+        bridge.ioloop.add_callback(bridge.shutdown)
+        self._thread.join(START_TIMEOUT_S)
+        if self._thread.is_alive():
+            log.warning("viewer thread did not stop within %g s", START_TIMEOUT_S)
+        log.info("viewer at %s stopped", self.url)
+
+    def __enter__(self) -> LiveViewer:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def view(source: str | Path | Results, *, port: int | None = None, host: str = LOCALHOST,
+         open_browser: bool = False, options: SceneOptions | None = None,
+         **option_values) -> LiveViewer:
+    """Show a result directory in a live Meshcat viewer (returns at once).
+
+    Parameters
+    ----------
+    source : path or Results
+        Result directory.
+    port : int, optional
+        HTTP port on 127.0.0.1; default a free one.
+    host : str
+        Bind address (default 127.0.0.1).
+    open_browser : bool
+        Open the viewer URL in the default browser.
+    options : SceneOptions, optional
+        Scene options; or give them as keywords (``colormap="inferno"``,
+        ``explode_mm=0`` …).
+
+    Returns
+    -------
+    LiveViewer
+        Running until :meth:`LiveViewer.close` (or the end of a ``with`` block).
+
+    Examples
+    --------
+    >>> with view("hipdyn-results", colormap="inferno") as v:   # doctest: +SKIP
+    ...     print(v.url)
+    """
+    if options is None:
+        options = SceneOptions(**option_values)
+    elif option_values:
+        raise TypeError("give either options or option keywords, not both")
+    options.check()
+    data = load_view_data(source)  # fail on a bad directory before opening a port
+    viewer = LiveViewer(port=port, host=host)
+    try:
+        viewer.show(data, options)
+    except BaseException:
+        viewer.close()
+        raise
+    if open_browser:
+        viewer.open_browser()
+    return viewer

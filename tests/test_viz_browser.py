@@ -1,0 +1,134 @@
+"""The viewer in a real browser: headless Chromium screenshots, measured by pixels.
+
+Each test renders a scene (static file or live server) with the flags of
+:data:`hipdyn.viz.browser.CHROMIUM_FLAGS` (WebGL on SwiftShader) and asserts
+on pixel statistics of the screenshot:
+
+* *implant drawn*: the fraction of pixels that differ from the white background;
+* *wear colours*: the number of pixels whose chromaticity is that of the
+  colormap's upper range (values ≥ 0.6) rather than of its lower part —
+  chromaticity, not RGB, because the Lambert shading scales the colours;
+* a control scene with zero wear must show none of them, so the measure can fail.
+
+They run whenever /usr/bin/chromium exists and skip, with the reason, otherwise.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import psutil
+import pytest
+
+from hipdyn.viz.colours import get_colormap
+from hipdyn.viz.scene import SceneOptions
+
+CHROMIUM = "/usr/bin/chromium"
+SIZE = (800, 600)
+#: the colour bar occupies the right of the default view; the implant the left
+IMPLANT_COLUMNS = slice(0, int(0.62 * SIZE[0]))
+COLORBAR_COLUMNS = slice(int(0.68 * SIZE[0]), SIZE[0])
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(not os.path.exists(CHROMIUM),
+                       reason=f"{CHROMIUM} not installed (apt-get install -y chromium "
+                              "chromium-driver)"),
+]
+
+
+def pixel_stats(png: Path, cmap_name: str = "viridis", upper_from: float = 0.6) -> dict:
+    """Background and colormap statistics of a screenshot.
+
+    Returns
+    -------
+    dict
+        ``foreground`` (fraction of pixels off the white background, per column
+        range ``foreground_implant``), and ``upper`` counts of pixels classified
+        as the colormap's upper range (overall, ``upper_implant``, ``upper_colorbar``).
+    """
+    from PIL import Image
+
+    img = np.asarray(Image.open(png).convert("RGB")).astype(float) / 255.0
+    assert img.shape[:2] == (SIZE[1], SIZE[0])
+    cmap = get_colormap(cmap_name)
+    t = np.linspace(0.0, 1.0, 101)
+    ref = cmap(t)[:, :3]
+    ref_chroma = ref / ref.sum(axis=1, keepdims=True)
+    total = img.sum(axis=2)
+    chroma = img / np.maximum(total, 1e-6)[..., None]
+    dist = np.linalg.norm(chroma[..., None, :] - ref_chroma, axis=-1)
+    nearest = np.argmin(dist, axis=-1)
+    # upper range: nearest colormap chromaticity is in it, close, and not a dark pixel
+    upper = (t[nearest] >= upper_from) & (dist.min(axis=-1) < 0.03) & (total > 0.3)
+    foreground = np.abs(img - 1.0).sum(axis=2) > 0.1
+    return {
+        "foreground": float(foreground.mean()),
+        "foreground_implant": float(foreground[:, IMPLANT_COLUMNS].mean()),
+        "upper": int(upper.sum()),
+        "upper_implant": int(upper[:, IMPLANT_COLUMNS].sum()),
+        "upper_colorbar": int(upper[:, COLORBAR_COLUMNS].sum()),
+    }
+
+
+def _chromium_processes() -> set[int]:
+    return {p.pid for p in psutil.process_iter(["name"]) if "chrom" in (p.info["name"] or "")}
+
+
+@pytest.fixture
+def no_leftover_browser():
+    before = _chromium_processes()
+    yield
+    assert _chromium_processes() <= before, "a Chromium process outlived its screenshot"
+
+
+def _shoot(url: str, out: Path) -> dict:
+    from hipdyn.viz.browser import screenshot
+
+    screenshot(url, out, size=SIZE, budget_ms=3000, timeout_s=40, chromium=CHROMIUM)
+    stats = pixel_stats(out)
+    print(out.name, stats)  # the numbers docs/viewer.md quotes (pytest -s)
+    return stats
+
+
+def test_static_html_shows_implant_and_wear_colours(small_result_dir, tmp_path,
+                                                    no_leftover_browser):
+    from hipdyn.viz import export_html
+
+    # no colour bar and no tracks: every upper-range pixel is wear on the implant
+    html = export_html(small_result_dir, tmp_path / "scene.html",
+                       SceneOptions(colorbar=False, tracks=False, play=False))
+    stats = _shoot(html.as_uri(), tmp_path / "static.png")
+    assert stats["foreground"] > 0.08
+    assert stats["upper"] > 150
+
+
+def test_static_html_without_wear_shows_no_upper_range_colours(tmp_path, no_leftover_browser):
+    """The control: the same measure on an unworn implant finds nothing."""
+    from test_viz import make_result_dir
+
+    from hipdyn.viz import export_html
+
+    unworn = make_result_dir(tmp_path / "unworn", peak_um=(0.0, 0.0))
+    html = export_html(unworn, tmp_path / "scene.html",
+                       SceneOptions(colorbar=False, tracks=False, play=False))
+    stats = _shoot(html.as_uri(), tmp_path / "unworn.png")
+    assert stats["foreground"] > 0.08  # the implant is drawn …
+    assert stats["upper"] < 10  # … in the bottom colour only
+
+
+def test_live_server_page_shows_implant_wear_and_colour_bar(small_result_dir, tmp_path,
+                                                            no_leftover_browser):
+    from hipdyn.viz import view
+
+    with view(small_result_dir, play=False) as viewer:
+        listening = {(c.laddr.ip, c.laddr.port) for c in psutil.Process().net_connections("inet")
+                     if c.status == psutil.CONN_LISTEN}
+        assert ("127.0.0.1", viewer.port) in listening
+        assert all(ip == "127.0.0.1" for ip, _ in listening)
+        stats = _shoot(viewer.url, tmp_path / "live.png")
+    assert stats["foreground_implant"] > 0.08
+    assert stats["upper_implant"] > 50  # the worn cap, around the tracks
+    assert stats["upper_colorbar"] > 1000  # the upper part of the colour bar
