@@ -12,6 +12,10 @@ more when both workers compile at once).  Two figures are reported per cluster:
 * cold: cluster start + compilation + sweep, everything a one-off
   ``hipdyn sweep`` of this size pays.
 
+It also prints how busy the workers were during the sweep (sum of the case
+times over workers x sweep time): the overhead of Dask and of the table
+writing, which does not depend on how fast the machine runs each case.
+
 Usage::
 
     python benchmarks/sweep_scaling.py [--cases 8] [--mesh-level 5] [--horizon 0.5]
@@ -110,6 +114,9 @@ def measure(sweep, n_workers: int, out: Path) -> dict:
         # cold: the same work from nothing, i.e. with the tiny warm-up cases counted as time
         "cold_cases_per_min": 60.0 * n / cold_s,
         "mean_case_wall_time_s": float(result.table["case_wall_time_s"].mean()),
+        # share of the sweep's worker time spent inside cases: what Dask and the table
+        # writing cost, independent of how fast the machine runs each case
+        "busy_fraction": float(result.table["case_wall_time_s"].sum()) / (n_workers * sweep_s),
         "load_before": load0, "load_after": os.getloadavg()[0],
     }
 
@@ -136,7 +143,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"{n} worker(s): cluster {row['cluster_start_s']:.1f} s, warm-up "
                   f"{row['warm_up_s']:.1f} s (per worker {row['warm_up_per_worker_s']} s), "
                   f"sweep {row['sweep_s']:.1f} s, mean case {row['mean_case_wall_time_s']:.2f} "
-                  f"s; load {row['load_before']:.2f} -> {row['load_after']:.2f}", flush=True)
+                  f"s, workers busy {100 * row['busy_fraction']:.0f} % of the sweep; load "
+                  f"{row['load_before']:.2f} -> {row['load_after']:.2f}", flush=True)
     capacity.append(parallel_capacity())
     print(f"parallel capacity of the machine after: {capacity[1]:.2f} cores", flush=True)
     one, two = rows

@@ -58,8 +58,9 @@ PREFERRED_METRICS = (
     "rhs_evaluations",
 )
 
-#: summary entries that describe the case rather than measure it (shown as parameters)
-TEXT_FIELDS = ("gait", "couple", "friction_law", "mode", "path", "hipdyn_version")
+#: summary entries that describe the case and are not already in case.toml (friction_law,
+#: couple, mode and path are): shown with the parameters
+TEXT_FIELDS = ("gait", "hipdyn_version")
 
 #: colour cycle of the plots (matplotlib's tab10)
 _COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd",

@@ -29,16 +29,20 @@ def cmd_compare(args) -> int:
     labels = args.labels
     table = compare_table(results, labels)
     params = parameter_table(results, labels)
+    # files first: output piped into 'head' must not cost the report
+    written = []
+    if args.csv:
+        written.append(f"table written to {write_table_csv(table, args.csv)}")
+    if args.html:
+        written.append(f"report written to {write_html_report(results, args.html, labels)}")
     if len(params):
         print("parameters that differ (SI units in the names):")
         print(format_table(params, args.digits))
         print()
     print(f"metrics (units in the names; differences and ratios to {table.columns[0]}):")
     print(format_table(table, args.digits))
-    if args.csv:
-        print(f"table written to {write_table_csv(table, args.csv)}")
-    if args.html:
-        print(f"report written to {write_html_report(results, args.html, labels)}")
+    for line in written:
+        print(line)
     return 0
 
 

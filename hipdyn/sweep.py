@@ -51,7 +51,7 @@ import time
 import tomllib
 import traceback
 import uuid
-from contextlib import contextmanager
+from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -109,6 +109,8 @@ _CHOICES: dict[tuple[str, str], tuple[str, ...]] = {
 _SAFE = re.compile(r"[^A-Za-z0-9._+-]")
 #: longest readable part of a case directory name before it is shortened
 _NAME_MAX = 120
+#: how long to try reaching a --scheduler before giving up [s]
+SCHEDULER_TIMEOUT_S = 10
 
 
 # ---- parameters ------------------------------------------------------------------------
@@ -745,42 +747,32 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
     HipdynError
         If the scheduler cannot be reached.
     """
+    import dask
     from dask.distributed import Client, LocalCluster
 
-    with _quiet_distributed():
+    with _quiet_distributed(), ExitStack() as stack:
         if scheduler:
             try:
-                client = Client(scheduler, timeout="20s")
+                client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s")
             except (OSError, TimeoutError, ValueError) as exc:
                 raise HipdynError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler "
                                   f"({exc}); check the address (e.g. tcp://127.0.0.1:8786) or "
                                   "omit --scheduler to use a local cluster") from None
-            try:
-                yield client
-            finally:
-                client.close()
-            return
-        import dask
-
-        n = workers or os.cpu_count() or 1
-        start = time.perf_counter()
-        # saturation 1: a worker gets its next case only when it is free, so long cases
-        # are never queued behind each other while another worker idles
-        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
-            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                                   worker_dashboard_address=None,
-                                   silence_logs=logging.CRITICAL)
-        try:
+        else:
+            n = workers or os.cpu_count() or 1
+            start = time.perf_counter()
+            # saturation 1: a worker gets its next case only when it is free, so long cases
+            # are never queued behind each other while another worker idles
+            with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+                cluster = stack.enter_context(LocalCluster(
+                    n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                    dashboard_address="127.0.0.1:0", worker_dashboard_address=None,
+                    silence_logs=logging.CRITICAL))
             client = Client(cluster)
             log.info("local Dask cluster of %d workers on 127.0.0.1 up in %.1f s", n,
                      time.perf_counter() - start)
-            try:
-                yield client
-            finally:
-                client.close()
-        finally:
-            cluster.close()
+        # exits in reverse order: the client closes before the cluster
+        yield stack.enter_context(client)
 
 
 @dataclass

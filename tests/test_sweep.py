@@ -4,6 +4,7 @@ and a real sweep on a local Dask cluster of two workers."""
 from __future__ import annotations
 
 import json
+import logging
 import multiprocessing
 import re
 import time
@@ -11,6 +12,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from dask.distributed import LocalCluster
 
 from hipdyn.cli import main
 from hipdyn.errors import CaseError
@@ -285,7 +287,10 @@ def real_sweep(tmp_path_factory):
     sweep = load_sweep(root / "tiny.toml")
     assert not _children()
     start = time.perf_counter()
-    result = run_sweep(sweep, root / "out", workers=2)
+    # an existing cluster, reached by its address as with --scheduler
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address="127.0.0.1:0", silence_logs=logging.CRITICAL) as cluster:
+        result = run_sweep(sweep, root / "out", scheduler=cluster.scheduler_address)
     elapsed = time.perf_counter() - start
     leftovers = _wait_no_children()
     return sweep, result, elapsed, leftovers, root
@@ -354,7 +359,9 @@ def test_rerun_skips_finished_cases_and_retries_failed_ones(real_sweep, capsys):
     assert [p.stat().st_mtime_ns for p in summaries] == before
     table = pd.read_parquet(root / "out" / "sweep.parquet")
     assert table.loc[table["status"] == STATUS_COMPLETE, "reused"].all()
-    assert not _wait_no_children()
+    # the broken-gait cases ran again, on the sweep's own local cluster, which is gone now
+    assert not table.loc[table["status"] == STATUS_FAILED, "reused"].any()
+    assert not _wait_no_children(), "the local Dask cluster left processes behind"
 
 
 def test_cli_dry_run_and_bad_file(tmp_path, capsys):
@@ -370,3 +377,24 @@ def test_cli_dry_run_and_bad_file(tmp_path, capsys):
     assert "bad.toml: [grid]: unknown parameter 'geometry.radial_clearence_um'" in err[0]
     assert main(["sweep", str(tmp_path / "s.toml"), "--workers", "0"]) == 2
     assert "--workers 0" in capsys.readouterr().err
+    assert main(["sweep", str(tmp_path / "s.toml"), "--workers", "2", "--scheduler",
+                 "tcp://127.0.0.1:8786"]) == 2
+    assert "give only one of them" in capsys.readouterr().err
+
+
+def test_unreachable_scheduler_is_one_clear_error(tmp_path, capsys, monkeypatch):
+    import socket
+
+    import hipdyn.sweep
+
+    monkeypatch.setattr(hipdyn.sweep, "SCHEDULER_TIMEOUT_S", 1)
+    with socket.socket() as s:  # a free port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    (tmp_path / "s.toml").write_text('[grid]\n"friction.law" = ["none"]\n')
+    rc = main(["sweep", str(tmp_path / "s.toml"), "--out", str(tmp_path / "o"),
+               "--scheduler", f"tcp://127.0.0.1:{port}"])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert f"--scheduler tcp://127.0.0.1:{port}: cannot connect" in err[0]
