@@ -239,10 +239,12 @@ def _top_colour_position(fig, ax, cmap_name="viridis"):
     x0, y0, x1, y1 = ax.get_window_extent().extents
     rows, cols = np.mgrid[int(h - y1):int(h - y0), int(x0):int(x1)]
     pix = img[rows, cols].reshape(-1, 3)
+    from scipy.spatial import cKDTree
+
     lut = get_colormap(cmap_name)(np.linspace(0.0, 1.0, 256))[:, :3]
-    dist = np.linalg.norm(pix[:, None, :] - lut[None], axis=2)
-    value = np.argmin(dist, axis=1) / 255.0
-    valid = dist.min(axis=1) < 0.03
+    dist, index = cKDTree(lut).query(pix)
+    value = index / 255.0
+    valid = dist < 0.03
     assert valid.mean() > 0.3, "the map is not painted with the colormap"
     top = valid & (value >= 0.9 * value[valid].max())
     assert top.sum() > 5
@@ -381,7 +383,8 @@ def test_cli_errors(capsys, tmp_path):
     assert "no wear field" in err and "--no-wear" in err
     spot = make_result_dir(tmp_path / "ok")
     assert "unknown colormap" in _one_line_error(capsys, ["view", str(spot), "--colormap", "x"])
-    assert "explode-mm must be" in _one_line_error(capsys, ["view", str(spot), "--explode", "-3"])
+    err = _one_line_error(capsys, ["view", str(spot), "--explode", "-3"])
+    assert "explode distance [mm] (--explode) must be" in err
 
 
 def test_cli_writes_html_and_png(capsys, spot_dir, tmp_path):
@@ -393,8 +396,9 @@ def test_cli_writes_html_and_png(capsys, spot_dir, tmp_path):
     assert html.read_text(encoding="utf-8").startswith("\n") and png.stat().st_size > 10_000
 
 
-def test_cli_server_prints_url_and_stops_on_ctrl_c(small_result_dir):
-    """The real command: localhost sockets only, and SIGINT ends it with exit code 0."""
+@pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "term"])
+def test_cli_server_prints_url_and_stops_cleanly(small_result_dir, stop_signal):
+    """The real command: localhost sockets only; Ctrl-C or SIGTERM ends it with exit code 0."""
     proc = subprocess.Popen(
         [sys.executable, "-m", "hipdyn.cli", "view", str(small_result_dir), "--no-play"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
@@ -405,7 +409,7 @@ def test_cli_server_prints_url_and_stops_on_ctrl_c(small_result_dir):
         port = int(match.group(1))
         sockets = _listening(proc.pid)
         assert ("127.0.0.1", port) in sockets and {ip for ip, _ in sockets} == {"127.0.0.1"}
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(stop_signal)
         out, err = proc.communicate(timeout=20)
         assert proc.returncode == 0, err
         assert "stopped" in out and "Traceback" not in err

@@ -50,6 +50,7 @@ def pixel_stats(png: Path, cmap_name: str = "viridis", upper_from: float = 0.6) 
         as the colormap's upper range (overall, ``upper_implant``, ``upper_colorbar``).
     """
     from PIL import Image
+    from scipy.spatial import cKDTree
 
     img = np.asarray(Image.open(png).convert("RGB")).astype(float) / 255.0
     assert img.shape[:2] == (SIZE[1], SIZE[0])
@@ -59,10 +60,10 @@ def pixel_stats(png: Path, cmap_name: str = "viridis", upper_from: float = 0.6) 
     ref_chroma = ref / ref.sum(axis=1, keepdims=True)
     total = img.sum(axis=2)
     chroma = img / np.maximum(total, 1e-6)[..., None]
-    dist = np.linalg.norm(chroma[..., None, :] - ref_chroma, axis=-1)
-    nearest = np.argmin(dist, axis=-1)
+    dist, nearest = cKDTree(ref_chroma).query(chroma.reshape(-1, 3))
+    dist, nearest = dist.reshape(total.shape), nearest.reshape(total.shape)
     # upper range: nearest colormap chromaticity is in it, close, and not a dark pixel
-    upper = (t[nearest] >= upper_from) & (dist.min(axis=-1) < 0.03) & (total > 0.3)
+    upper = (t[nearest] >= upper_from) & (dist < 0.03) & (total > 0.3)
     foreground = np.abs(img - 1.0).sum(axis=2) > 0.1
     return {
         "foreground": float(foreground.mean()),
@@ -73,15 +74,22 @@ def pixel_stats(png: Path, cmap_name: str = "viridis", upper_from: float = 0.6) 
     }
 
 
-def _chromium_processes() -> set[int]:
-    return {p.pid for p in psutil.process_iter(["name"]) if "chrom" in (p.info["name"] or "")}
+def _live_chromium() -> set[int]:
+    """Chromium processes that still run.
+
+    Zombies are left out: the killed helpers (crashpad is double-forked) are
+    re-parented to PID 1, which reaps them in its own time; they hold no
+    memory, socket or file.
+    """
+    return {p.pid for p in psutil.process_iter(["name", "status"])
+            if "chrom" in (p.info["name"] or "") and p.info["status"] != psutil.STATUS_ZOMBIE}
 
 
 @pytest.fixture
 def no_leftover_browser():
-    before = _chromium_processes()
+    before = _live_chromium()
     yield
-    assert _chromium_processes() <= before, "a Chromium process outlived its screenshot"
+    assert _live_chromium() <= before, "a Chromium process outlived its screenshot"
 
 
 def _shoot(url: str, out: Path) -> dict:
@@ -91,6 +99,14 @@ def _shoot(url: str, out: Path) -> dict:
     stats = pixel_stats(out)
     print(out.name, stats)  # the numbers docs/viewer.md quotes (pytest -s)
     return stats
+
+
+def test_chromium_flags_give_webgl_on_swiftshader(no_leftover_browser):
+    from hipdyn.viz.browser import webgl_renderer
+
+    renderer = webgl_renderer(chromium=CHROMIUM)
+    print("WebGL renderer:", renderer)
+    assert "SwiftShader" in renderer
 
 
 def test_static_html_shows_implant_and_wear_colours(small_result_dir, tmp_path,

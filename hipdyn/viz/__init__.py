@@ -6,7 +6,8 @@ Public API (imported on first use, so ``import hipdyn.viz`` stays cheap):
 - :func:`export_html` — self-contained static HTML scene
 - :func:`wear_maps_figure`, :func:`save_wear_maps` — equal-area PNG wear maps
 - :class:`SceneOptions` — colormap, explode distance, exaggeration factors …
-- :func:`load_view_data`, :class:`ViewerError`, :func:`screenshot`
+- :func:`load_view_data`, :class:`ViewerError`
+- :func:`screenshot`, :func:`webgl_renderer` — headless Chromium (tests, CI artefacts)
 
 See docs/viewer.md.
 """
@@ -19,9 +20,9 @@ _EXPORTS = {
     "view": "server", "LiveViewer": "server",
     "export_html": "export", "scene_html": "export",
     "wear_maps_figure": "maps", "save_wear_maps": "maps",
-    "SceneOptions": "scene", "SceneInfo": "scene", "draw_scene": "scene",
+    "SceneOptions": "options", "SceneInfo": "scene", "draw_scene": "scene",
     "load_view_data": "data", "ViewData": "data", "ViewerError": "data",
-    "screenshot": "browser", "find_chromium": "browser",
+    "screenshot": "browser", "find_chromium": "browser", "webgl_renderer": "browser",
 }
 
 __all__ = sorted(_EXPORTS)

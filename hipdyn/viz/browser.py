@@ -64,6 +64,63 @@ def _kill_group(proc: subprocess.Popen) -> None:
     proc.wait()
 
 
+_WEBGL_PROBE = """<html><body><pre id="out">no script</pre><script>
+var gl = document.createElement("canvas").getContext("webgl2");
+var text = "webgl=no";
+if (gl) {
+  var info = gl.getExtension("WEBGL_debug_renderer_info");
+  text = "webgl=yes renderer=" + gl.getParameter(info ? info.UNMASKED_RENDERER_WEBGL
+                                                      : gl.RENDERER);
+}
+document.getElementById("out").textContent = text;
+</script></body></html>
+"""
+
+
+def _run_chromium(args: list[str], timeout_s: float, chromium: str | None) -> tuple[str, str]:
+    """Run headless Chromium with :data:`CHROMIUM_FLAGS` and a throw-away profile.
+
+    Returns
+    -------
+    stdout, stderr : str
+    """
+    exe = chromium or find_chromium()
+    if exe is None:
+        raise ViewerError("no Chromium found; install it (apt-get install -y chromium)")
+    with tempfile.TemporaryDirectory(prefix="hipdyn-chromium-") as profile:
+        proc = subprocess.Popen([exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", *args],
+                                stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, start_new_session=True)
+        try:
+            out, err = proc.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            raise ViewerError(f"Chromium did not finish within {timeout_s:g} s "
+                              f"({' '.join(args[-1:])})") from None
+        finally:
+            # the main process may be gone while helpers of its group linger
+            _kill_group(proc)
+    return out.decode("utf-8", "replace"), err.decode("utf-8", "replace")
+
+
+def webgl_renderer(timeout_s: float = 30.0, chromium: str | None = None) -> str:
+    """The WebGL2 renderer headless Chromium gets with :data:`CHROMIUM_FLAGS`.
+
+    Returns
+    -------
+    str
+        E.g. ``"ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device (Subzero) …)"``;
+        ``""`` when the page got no WebGL2 context.
+    """
+    with tempfile.TemporaryDirectory(prefix="hipdyn-webgl-") as tmp:
+        page = Path(tmp) / "probe.html"
+        page.write_text(_WEBGL_PROBE, encoding="utf-8")
+        out, _ = _run_chromium(["--dump-dom", page.as_uri()], timeout_s, chromium)
+    for line in out.splitlines():
+        if "webgl=yes renderer=" in line:
+            return line.split("renderer=", 1)[1].split("<", 1)[0].strip()
+    return ""
+
+
 def screenshot(url: str, path: str | Path, size: tuple[int, int] = (1024, 768),
                budget_ms: int = 5000, timeout_s: float = 40.0,
                chromium: str | None = None) -> Path:
@@ -90,28 +147,15 @@ def screenshot(url: str, path: str | Path, size: tuple[int, int] = (1024, 768),
     ViewerError
         If Chromium is missing, times out or writes no screenshot.
     """
-    exe = chromium or find_chromium()
-    if exe is None:
-        raise ViewerError("no Chromium found; install it (apt-get install -y chromium)")
     path = Path(path).resolve()
     path.parent.mkdir(parents=True, exist_ok=True)
     if path.exists():
         path.unlink()
-    with tempfile.TemporaryDirectory(prefix="hipdyn-chromium-") as profile:
-        cmd = [exe, *CHROMIUM_FLAGS, f"--user-data-dir={profile}",
-               f"--window-size={size[0]},{size[1]}", f"--virtual-time-budget={int(budget_ms)}",
-               f"--screenshot={path}", url]
-        proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.PIPE, start_new_session=True)
-        try:
-            _, err = proc.communicate(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            raise ViewerError(f"Chromium did not finish within {timeout_s:g} s on {url}") from None
-        finally:
-            # the main process may be gone while helpers of its group linger
-            _kill_group(proc)
+    _, err = _run_chromium([f"--window-size={size[0]},{size[1]}",
+                            f"--virtual-time-budget={int(budget_ms)}", f"--screenshot={path}",
+                            url], timeout_s, chromium)
     if not path.is_file():
-        tail = err.decode("utf-8", "replace").strip().splitlines()[-5:]
+        tail = err.strip().splitlines()[-5:]
         raise ViewerError(f"Chromium wrote no screenshot of {url}: " + " | ".join(tail))
     log.info("screenshot of %s in %s", url, path)
     return path

@@ -10,11 +10,12 @@ from __future__ import annotations
 import signal
 import threading
 
-DEFAULTS = {"colormap": "viridis", "explode_mm": 40.0, "motion_scale": 20.0, "map_extent": 90.0}
-
 
 def register(sub) -> None:
     """Add the ``view`` sub-command to the ``hipdyn`` subparsers ``sub``."""
+    from hipdyn.viz.options import MAP_EXTENT_DEG
+    from hipdyn.viz.options import SceneOptions as Defaults
+
     p = sub.add_parser(
         "view", help="inspect a result directory in the browser (3D), as HTML or as PNG maps",
         description="Show a result directory: head and cup with wear depth as colour, the "
@@ -32,12 +33,12 @@ def register(sub) -> None:
                      help="bind address (default 127.0.0.1; anything else exposes the viewer)")
     srv.add_argument("--open", action="store_true", help="open the viewer in the default browser")
     look = p.add_argument_group("appearance")
-    look.add_argument("--colormap", default=DEFAULTS["colormap"],
+    look.add_argument("--colormap", default=Defaults.colormap,
                       help="matplotlib colormap for wear depth (default %(default)s)")
-    look.add_argument("--explode", type=float, default=DEFAULTS["explode_mm"], metavar="MM",
+    look.add_argument("--explode", type=float, default=Defaults.explode_mm, metavar="MM",
                       help="pull the femur this far out of the cup [mm] (0: assembled; "
                            "default %(default)g)")
-    look.add_argument("--motion-scale", type=float, default=DEFAULTS["motion_scale"],
+    look.add_argument("--motion-scale", type=float, default=Defaults.motion_scale,
                       metavar="X", help="exaggerate the head-centre micro-motion X times "
                                         "(default %(default)g)")
     look.add_argument("--depth-scale", type=float, default=None, metavar="X",
@@ -46,14 +47,14 @@ def register(sub) -> None:
     look.add_argument("--no-colorbar", action="store_true", help="no colour bar in the 3D scene")
     look.add_argument("--no-tracks", action="store_true", help="no contact tracks")
     look.add_argument("--no-play", action="store_true", help="do not start the gait animation")
-    look.add_argument("--map-extent", type=float, default=DEFAULTS["map_extent"], metavar="DEG",
+    look.add_argument("--map-extent", type=float, default=MAP_EXTENT_DEG, metavar="DEG",
                       help="angular radius of the PNG maps about their centres "
                            "(default %(default)g)")
     p.set_defaults(func=cmd_view)
 
 
 def _scene_options(args):
-    from hipdyn.viz.scene import SceneOptions
+    from hipdyn.viz.options import SceneOptions
 
     return SceneOptions(colormap=args.colormap, explode_mm=args.explode,
                         motion_scale=args.motion_scale, depth_scale=args.depth_scale,

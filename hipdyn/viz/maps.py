@@ -24,6 +24,7 @@ import numpy as np
 from hipdyn.results import Results, write_bytes_atomic
 from hipdyn.viz.colours import DEFAULT_COLORMAP, get_colormap, scale_top_m
 from hipdyn.viz.data import M_TO_UM, ViewData, ViewerError, load_view_data
+from hipdyn.viz.options import MAP_EXTENT_DEG
 
 MM_PER_M = 1e3
 #: track colours as in the 3D scene (hipdyn.viz.scene)
@@ -142,7 +143,7 @@ def _draw_map(ax, field, centre, track, track_colour, top_um, cmap, extent_deg, 
 
 
 def wear_maps_figure(source: str | Path | Results | ViewData, colormap: str = DEFAULT_COLORMAP,
-                     extent_deg: float = 90.0, tracks: bool = True):
+                     extent_deg: float = MAP_EXTENT_DEG, tracks: bool = True):
     """A matplotlib figure of the head and cup wear maps.
 
     Parameters
@@ -192,7 +193,7 @@ def wear_maps_figure(source: str | Path | Results | ViewData, colormap: str = DE
 
 
 def save_wear_maps(source: str | Path | Results | ViewData, path: str | Path,
-                   colormap: str = DEFAULT_COLORMAP, extent_deg: float = 90.0,
+                   colormap: str = DEFAULT_COLORMAP, extent_deg: float = MAP_EXTENT_DEG,
                    tracks: bool = True, dpi: int = 150) -> Path:
     """Write :func:`wear_maps_figure` as a PNG, atomically.
 

@@ -34,14 +34,14 @@ from hipdyn.viz._meshcat import Animation
 from hipdyn.viz._meshcat import geometry as g
 from hipdyn.viz._meshcat import transformations as tf
 from hipdyn.viz.colours import (
-    DEFAULT_COLORMAP,
     colorbar_png,
     depth_colours,
     get_colormap,
     nice_factor,
     scale_top_m,
 )
-from hipdyn.viz.data import M_TO_UM, ViewData, ViewerError
+from hipdyn.viz.data import M_TO_UM, ViewData
+from hipdyn.viz.options import SceneOptions
 
 log = logging.getLogger("hipdyn")
 
@@ -70,57 +70,6 @@ def _hex(rgb) -> int:
 
 def _css(rgb) -> str:
     return f"#{_hex(rgb):06x}"
-
-
-@dataclass(frozen=True)
-class SceneOptions:
-    """How the scene is drawn.
-
-    Attributes
-    ----------
-    colormap : str
-        matplotlib colormap name for wear depth.
-    explode_mm : float
-        Femur shifted this far out of the cup opening [mm] (0: assembled).
-    motion_scale : float
-        Head-centre displacement in the clearance is drawn this many times
-        larger (1: true scale; it is a few tens of µm).
-    depth_scale : float or None
-        Wear depth is drawn this many times larger as a change of radius
-        (cup deeper, head smaller); None picks the 1-2-5 factor that shows the
-        largest depth as about 0.5 mm; 0 draws the unworn spheres.
-    colorbar : bool
-        Draw the µm colour bar plane.
-    tracks : bool
-        Draw T-Head, T-Cup and the current contact points.
-    play : bool
-        Start the gait animation (looping) when the page opens.
-    keyframes : int
-        Animation keyframes per gait cycle (meshcat interpolates between them).
-    """
-
-    colormap: str = DEFAULT_COLORMAP
-    explode_mm: float = 40.0
-    motion_scale: float = 20.0
-    depth_scale: float | None = None
-    colorbar: bool = True
-    tracks: bool = True
-    play: bool = True
-    keyframes: int = 100
-
-    def check(self) -> None:
-        """Raise ViewerError for an option out of range."""
-        get_colormap(self.colormap)
-        for name in ("explode_mm", "motion_scale"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
-                raise ViewerError(f"{name.replace('_', '-')} must be a finite number >= 0, "
-                                  f"got {value}")
-        if self.depth_scale is not None and not (math.isfinite(self.depth_scale)
-                                                 and self.depth_scale >= 0):
-            raise ViewerError(f"depth-scale must be a finite number >= 0, got {self.depth_scale}")
-        if self.keyframes < 2:
-            raise ViewerError(f"keyframes must be at least 2, got {self.keyframes}")
 
 
 @dataclass(frozen=True)

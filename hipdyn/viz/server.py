@@ -197,7 +197,11 @@ class LiveViewer:
             raise self._error
         bridge = self._bridge
         self.url, self.port, self.zmq_url = bridge.web_url, bridge.fileserver_port, bridge.zmq_url
-        self._window = _ClientWindow(self.zmq_url, self.url)
+        try:
+            self._window = _ClientWindow(self.zmq_url, self.url)
+        except BaseException:
+            self._stop_bridge()
+            raise
         self.vis = Visualizer(window=self._window)
         self.info: SceneInfo | None = None
         self._closed = False
@@ -247,12 +251,15 @@ class LiveViewer:
             return
         self._closed = True
         self._window.close()
-        bridge = self._bridge
-        bridge.ioloop.add_callback(bridge.shutdown)
+        self._stop_bridge()
+        log.info("viewer at %s stopped", self.url)
+
+    def _stop_bridge(self) -> None:
+        # tornado is not thread-safe: add_callback is the one call allowed from here
+        self._bridge.ioloop.add_callback(self._bridge.shutdown)
         self._thread.join(START_TIMEOUT_S)
         if self._thread.is_alive():
             log.warning("viewer thread did not stop within %g s", START_TIMEOUT_S)
-        log.info("viewer at %s stopped", self.url)
 
     def __enter__(self) -> LiveViewer:
         return self
