@@ -14,11 +14,12 @@ more when both workers compile at once).  Two figures are reported per cluster:
 
 It also prints how busy the workers were during the sweep (sum of the case
 times over workers x sweep time): the overhead of Dask and of the table
-writing, which does not depend on how fast the machine runs each case.
+writing, which does not depend on how fast the machine runs each case; from it
+the speed-up at equal case speed, 2 x busy(2 workers) / busy(1 worker).
 
 Usage::
 
-    python benchmarks/sweep_scaling.py [--cases 8] [--mesh-level 5] [--horizon 0.5]
+    python benchmarks/sweep_scaling.py [--cases 8] [--mesh-level 5] [--horizon 0.5] [--repeat 1]
 
 The machine should be otherwise idle.  Because other processes on a 2-core
 machine distort the ratio, the script also prints the load average around each
@@ -127,6 +128,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--mesh-level", type=int, default=5, help="wear mesh level (default 5)")
     p.add_argument("--horizon", type=float, default=0.5,
                    help="wear horizon [Mc] per case, updates every 0.25 Mc (default 0.5)")
+    p.add_argument("--repeat", type=int, default=1,
+                   help="measure each cluster size this many times, alternating, and keep the "
+                        "fastest (least disturbed by other processes); default 1")
     args = p.parse_args(argv)
     sweep = build_sweep(args.cases, args.mesh_level, args.horizon)
     print(f"sweep: {len(sweep.cases)} cases, frictionless founding case, mesh level "
@@ -135,11 +139,11 @@ def main(argv: list[str] | None = None) -> int:
     capacity = [parallel_capacity()]
     print(f"parallel capacity of the machine before: {capacity[0]:.2f} cores (ideal 2.00)",
           flush=True)
-    rows = []
+    runs: dict[int, list[dict]] = {1: [], 2: []}
     with tempfile.TemporaryDirectory(prefix="hipdyn-scaling-") as tmp:
-        for n in (1, 2):
-            row = measure(sweep, n, Path(tmp) / f"w{n}")
-            rows.append(row)
+        for k, n in enumerate([1, 2] * max(args.repeat, 1)):
+            row = measure(sweep, n, Path(tmp) / f"run{k}-w{n}")
+            runs[n].append(row)
             print(f"{n} worker(s): cluster {row['cluster_start_s']:.1f} s, warm-up "
                   f"{row['warm_up_s']:.1f} s (per worker {row['warm_up_per_worker_s']} s), "
                   f"sweep {row['sweep_s']:.1f} s, mean case {row['mean_case_wall_time_s']:.2f} "
@@ -147,6 +151,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"{row['load_before']:.2f} -> {row['load_after']:.2f}", flush=True)
     capacity.append(parallel_capacity())
     print(f"parallel capacity of the machine after: {capacity[1]:.2f} cores", flush=True)
+    # the fastest run of each size: interference from other processes only ever slows down
+    rows = [min(runs[n], key=lambda r: r["sweep_s"]) for n in (1, 2)]
     one, two = rows
     warm_ratio = two["warm_cases_per_min"] / one["warm_cases_per_min"]
     cold_ratio = two["cold_cases_per_min"] / one["cold_cases_per_min"]
@@ -158,6 +164,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"speed-up 2 vs 1 worker: warm {warm_ratio:.2f}x, cold {cold_ratio:.2f}x "
           f"(target >= 1.8x warm: {'met' if warm_ratio >= 1.8 else 'NOT met'}); the machine "
           f"offered {min(capacity):.2f}-{max(capacity):.2f} cores to two busy processes")
+    for k, (a, b) in enumerate(zip(runs[1], runs[2], strict=True), start=1):
+        print(f"  pair {k}: warm {b['warm_cases_per_min'] / a['warm_cases_per_min']:.2f}x "
+              f"(mean case {a['mean_case_wall_time_s']:.2f} s with 1 worker, "
+              f"{b['mean_case_wall_time_s']:.2f} s with 2)")
+    # what the sweep machinery delivers if each case ran as fast with 2 workers as with 1:
+    # 2 x the ratio of worker busy fractions; other users' load cancels out
+    ideal = 2.0 * two["busy_fraction"] / one["busy_fraction"]
+    print(f"speed-up at equal case speed (Dask and table overhead only): {ideal:.2f}x")
     return 0
 
 

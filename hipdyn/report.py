@@ -178,7 +178,7 @@ def compare_table(results: Sequence[Results | str | Path],
     Parameters
     ----------
     results : sequence of Results or path
-        Two or more result directories; the first is the reference.
+        One or more result directories; the first is the reference.
     labels : sequence of str, optional
         Column labels; default :func:`case_labels`.
 

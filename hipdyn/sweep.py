@@ -939,7 +939,8 @@ def sweep_table(sweep: Sweep, rows: dict[str, dict]):
         row = rows.get(sc.name, {"status": "pending"})
         rec = {"case": sc.name, "status": row.get("status", "pending"),
                "error": row.get("error", ""), "reused": bool(row.get("reused", False))}
-        rec.update({k: sc.params.get(k) for k in sweep.keys})
+        rec.update({k: sc.params[k] if k in sc.params else value_in_case(sc.case, k)
+                    for k in sweep.keys})
         rec.update({m: row.get(m) if is_number(row.get(m)) else math.nan for m in metrics})
         rec["case_wall_time_s"] = row.get("case_wall_time_s", math.nan)
         rec["result_dir"] = f"{CASES_DIR}/{sc.name}"
@@ -948,6 +949,24 @@ def sweep_table(sweep: Sweep, rows: dict[str, dict]):
     for key in sweep.keys:
         table[key] = _uniform_column(table[key])
     return table
+
+
+def value_in_case(case: Case | None, key: str) -> Any:
+    """The value of a sweep parameter in ``case``, in the unit its key names.
+
+    Used for the table cells of parameters a ``[[cases]]`` entry does not set
+    (they hold the base value).  None when ``case`` is None.
+    """
+    if case is None:
+        return None
+    param = resolve_parameter(key, "sweep table")
+    if param.section == GAIT_KEY:
+        return case.gait.file or case.gait.name
+    value = getattr(getattr(case, param.section), param.field)
+    if isinstance(value, float) and param.factor != 1.0:
+        # 12 significant digits undo the round trip through SI (5e-05 / 1e-06 = 50.000...01)
+        return float(f"{value / param.factor:.12g}")
+    return list(value) if isinstance(value, tuple) else value
 
 
 def _uniform_column(column):

@@ -398,3 +398,15 @@ def test_unreachable_scheduler_is_one_clear_error(tmp_path, capsys, monkeypatch)
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     assert f"--scheduler tcp://127.0.0.1:{port}: cannot connect" in err[0]
+
+
+def test_table_shows_the_base_value_of_parameters_an_entry_does_not_set():
+    from hipdyn.sweep import sweep_table
+
+    sweep = _sweep(cases=[{"label": "a", "run.cycles": 2, "geometry.radial_clearance_um": 20},
+                          {"label": "b", "gait": "iso14242-1:2014"}])
+    table = sweep_table(sweep, {c.name: {"status": "complete"} for c in sweep.cases})
+    assert table["run.cycles"].tolist() == [2, 1]
+    assert table["geometry.radial_clearance_um"].tolist() == [20, 50.0]  # µm, as the key says
+    assert table["gait"].tolist() == ["iso14242-1", "iso14242-1:2014"]
+    assert table["status"].tolist() == ["complete", "complete"]
