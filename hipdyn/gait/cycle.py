@@ -176,7 +176,7 @@ class GaitCycle:
                          self.period_s, self.force_frame, name or self.name, self.source,
                          self.body_mass_kg, self.grid_points)
 
-    def peak_force_N(self, n: int = 4000) -> float:  # noqa: N802 (unit suffix)
+    def peak_force_N(self, n: int = 4000) -> float:
         """Largest |F| over the cycle, on a fine uniform sampling [N]."""
         t = np.linspace(0.0, self.period_s, n, endpoint=False)
         return float(np.max(np.linalg.norm(self.evaluate(t)[3], axis=-1)))
@@ -191,7 +191,7 @@ class GaitCycle:
             return force
         return self.rotation(t).inv().apply(force.reshape(-1, 3)).reshape(force.shape)
 
-    def body_weight_N(self) -> float:  # noqa: N802 (unit suffix)
+    def body_weight_N(self) -> float:
         """Body weight m·g [N]; raises :class:`GaitError` when the body mass is unknown."""
         if self.body_mass_kg is None:
             raise GaitError(f"{self.name}: body mass unknown, so %BW cannot be computed; "
@@ -241,7 +241,7 @@ class GaitCycle:
 # -- body weight --------------------------------------------------------------------
 
 
-def body_weight_N(body_mass_kg: float, where: str = "gait") -> float:  # noqa: N802
+def body_weight_N(body_mass_kg: float, where: str = "gait") -> float:
     """Body weight m·g [N] of a body mass [kg], with standard gravity.
 
     Raises :class:`GaitError` (naming ``where``) unless the mass is a positive
