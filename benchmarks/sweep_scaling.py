@@ -25,13 +25,15 @@ The machine should be otherwise idle.  Because other processes on a 2-core
 machine distort the ratio, the script also prints the load average around each
 measurement and the machine's *parallel capacity* before and after: the
 speed-up of two concurrent pure-Python busy loops over one (2.0 on an idle
-2-core machine); a sweep cannot scale better than that.
+2-core machine), and the speed-up two plain hipdyn processes (no Dask) get on
+two of the cases -- a sweep cannot scale better than that.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -61,6 +63,45 @@ def parallel_capacity(n: int = 20_000_000) -> float:
         alone = pool.apply(_spin, (n,))
         start = time.perf_counter()
         pool.map(_spin, [n, n], chunksize=1)
+        together = time.perf_counter() - start
+    return 2.0 * alone / together
+
+
+def _run_cases(cases) -> float:
+    """Run ``cases`` one after another in this process (no Dask); wall time [s]."""
+    from hipdyn.gait import load_gait
+    from hipdyn.runner import run_case
+
+    gait = load_gait("iso14242-1")
+    start = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="hipdyn-ceiling-") as tmp:
+        for k, case in enumerate(cases):
+            run_case(case, gait, Path(tmp) / str(k))
+    return time.perf_counter() - start
+
+
+def _warm(_) -> float:
+    from hipdyn.sweep import warm_up_worker
+
+    return warm_up_worker()
+
+
+def hipdyn_ceiling(cases) -> float:
+    """Speed-up two plain processes (no Dask) get on ``cases`` on this machine right now.
+
+    Both processes compile first; then one runs ``cases`` alone, then both run
+    them at the same time.  This is the most any scheduler can get out of the
+    machine for this workload at this moment (memory bandwidth, shared caches
+    and other users' processes all count).
+    """
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(2) as pool:
+        pool.map(_warm, [0, 1], chunksize=1)
+        alone = pool.apply(_run_cases, (cases,))
+        start = time.perf_counter()
+        pool.map(_run_cases, [cases, cases], chunksize=1)
         together = time.perf_counter() - start
     return 2.0 * alone / together
 
@@ -151,6 +192,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"{row['load_before']:.2f} -> {row['load_after']:.2f}", flush=True)
     capacity.append(parallel_capacity())
     print(f"parallel capacity of the machine after: {capacity[1]:.2f} cores", flush=True)
+    ceiling = hipdyn_ceiling([c.case for c in sweep.cases[:2]])
+    print(f"two plain hipdyn processes (no Dask) on 2 of these cases: {ceiling:.2f}x one",
+          flush=True)
     # the fastest run of each size: interference from other processes only ever slows down
     rows = [min(runs[n], key=lambda r: r["sweep_s"]) for n in (1, 2)]
     one, two = rows
@@ -164,14 +208,18 @@ def main(argv: list[str] | None = None) -> int:
     print(f"speed-up 2 vs 1 worker: warm {warm_ratio:.2f}x, cold {cold_ratio:.2f}x "
           f"(target >= 1.8x warm: {'met' if warm_ratio >= 1.8 else 'NOT met'}); the machine "
           f"offered {min(capacity):.2f}-{max(capacity):.2f} cores to two busy processes")
+    pairs = []
     for k, (a, b) in enumerate(zip(runs[1], runs[2], strict=True), start=1):
-        print(f"  pair {k}: warm {b['warm_cases_per_min'] / a['warm_cases_per_min']:.2f}x "
-              f"(mean case {a['mean_case_wall_time_s']:.2f} s with 1 worker, "
-              f"{b['mean_case_wall_time_s']:.2f} s with 2)")
+        pairs.append(b["warm_cases_per_min"] / a["warm_cases_per_min"])
+        print(f"  pair {k}: warm {pairs[-1]:.2f}x (mean case {a['mean_case_wall_time_s']:.2f} s "
+              f"with 1 worker, {b['mean_case_wall_time_s']:.2f} s with 2)")
+    if len(pairs) > 1:
+        print(f"  median of the pairs: {statistics.median(pairs):.2f}x")
     # what the sweep machinery delivers if each case ran as fast with 2 workers as with 1:
     # 2 x the ratio of worker busy fractions; other users' load cancels out
     ideal = 2.0 * two["busy_fraction"] / one["busy_fraction"]
-    print(f"speed-up at equal case speed (Dask and table overhead only): {ideal:.2f}x")
+    print(f"speed-up at equal case speed (Dask and table overhead only): {ideal:.2f}x; "
+          f"the machine gave two plain hipdyn processes {ceiling:.2f}x")
     return 0
 
 
