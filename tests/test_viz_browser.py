@@ -1,8 +1,9 @@
 """The viewer in a real browser: headless Chromium screenshots, measured by pixels.
 
 Each test renders a scene (static file or live server) with the flags of
-:data:`hipdyn.viz.browser.CHROMIUM_FLAGS` (WebGL on SwiftShader) and asserts
-on pixel statistics of the screenshot:
+:data:`hipdyn.viz.browser.CHROMIUM_FLAGS` (WebGL on SwiftShader), waits over
+DevTools until the scene is complete (:data:`hipdyn.viz.scene.SCENE_READY_JS`)
+and asserts on pixel statistics of the screenshot:
 
 * *implant drawn*: the fraction of pixels that differ from the white background;
 * *wear colours*: the number of pixels whose chromaticity is that of the
@@ -94,8 +95,9 @@ def no_leftover_browser():
 
 def _shoot(url: str, out: Path) -> dict:
     from hipdyn.viz.browser import screenshot
+    from hipdyn.viz.scene import SCENE_READY_JS
 
-    screenshot(url, out, size=SIZE, budget_ms=3000, timeout_s=40, chromium=CHROMIUM)
+    screenshot(url, out, size=SIZE, ready_js=SCENE_READY_JS, timeout_s=30, chromium=CHROMIUM)
     stats = pixel_stats(out)
     print(out.name, stats)  # the numbers docs/viewer.md quotes (pytest -s)
     return stats
@@ -138,13 +140,21 @@ def test_static_html_without_wear_shows_no_upper_range_colours(tmp_path, no_left
 def test_live_server_page_shows_implant_wear_and_colour_bar(small_result_dir, tmp_path,
                                                             no_leftover_browser):
     from hipdyn.viz import view
+    from hipdyn.viz.browser import HeadlessChromium
+    from hipdyn.viz.scene import SCENE_READY_JS
 
+    png = tmp_path / "live.png"
     with view(small_result_dir, play=False) as viewer:
         listening = {(c.laddr.ip, c.laddr.port) for c in psutil.Process().net_connections("inet")
                      if c.status == psutil.CONN_LISTEN}
         assert ("127.0.0.1", viewer.port) in listening
         assert all(ip == "127.0.0.1" for ip, _ in listening)
-        stats = _shoot(viewer.url, tmp_path / "live.png")
+        with HeadlessChromium(size=SIZE, timeout_s=30, chromium=CHROMIUM) as browser:
+            browser.open(viewer.url, SCENE_READY_JS)
+            assert viewer.connected_browsers == 1  # the scene came over the WebSocket
+            png.write_bytes(browser.capture_png())
+    stats = pixel_stats(png)
+    print(png.name, stats)
     assert stats["foreground_implant"] > 0.08
     assert stats["upper_implant"] > 50  # the worn cap, around the tracks
     assert stats["upper_colorbar"] > 1000  # the upper part of the colour bar

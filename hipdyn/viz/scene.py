@@ -55,6 +55,33 @@ _CYLINDER_Y_TO_Z = tf.rotation_matrix(math.pi / 2, [1.0, 0.0, 0.0])
 CAMERA_FOV_DEG = 30.0
 #: an auto depth scale shows the largest depth as about this much [m]
 AUTO_DEPTH_SHOWN_M = 0.5e-3
+#: JavaScript that is true once a browser shows the whole scene: both wear meshes,
+#: the camera (set last, and meshcat replays a scene in order) and, if drawn, the
+#: colour-bar texture (images load asynchronously); for hipdyn.viz.browser.screenshot
+SCENE_READY_JS = (
+    """(() => {
+  if (typeof viewer === "undefined" || !viewer.camera) return false;
+  const object = (path) => {  // meshcat keeps a node's object in its child "<object>"
+    let node = viewer.scene_tree;
+    for (const name of [...path, "<object>"]) {
+      node = node.children[name];
+      if (!node) return null;
+    }
+    return node.object;
+  };
+  for (const path of [["meshcat", "hipdyn", "pelvis", "cup"],
+                      ["meshcat", "hipdyn", "explode", "femur", "head"]]) {
+    const mesh = object(path);
+    if (!mesh || mesh.type !== "Mesh") return false;
+  }
+  if (viewer.camera.fov !== FOV) return false;
+  const bar = object(["meshcat", "colorbar"]);
+  if (bar) {
+    const map = bar.material && bar.material.map;
+    if (!map || !map.image || map.image.complete === false || map.version === 0) return false;
+  }
+  return true;
+})()""".replace("FOV", repr(CAMERA_FOV_DEG)))
 TRACK_CUP_RGB = (1.0, 0.1, 0.6)
 TRACK_HEAD_RGB = (0.95, 0.35, 0.0)
 BACKGROUND_RGB = (1.0, 1.0, 1.0)
