@@ -7,6 +7,7 @@ parser imports it on every ``hipdyn`` call.
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import threading
 
@@ -84,29 +85,54 @@ def cmd_view(args) -> int:
         return 0
     from hipdyn.viz.server import LiveViewer
 
-    viewer = LiveViewer(port=args.port, host=args.host)
-    try:
-        viewer.show(data, options)
-        print(f"hipdyn viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
-        if args.open:
-            viewer.open_browser()
-        wait_for_stop()
-    finally:
-        viewer.close()
+    viewer = None
+    # one path for Ctrl-C and SIGTERM, armed before the URL is printed: a signal
+    # at any moment from here on ends the viewer cleanly with exit code 0
+    with _sigterm_as_interrupt():
+        try:
+            viewer = LiveViewer(port=args.port, host=args.host)
+            viewer.show(data, options)
+            print(f"hipdyn viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
+            if args.open:
+                viewer.open_browser()
+            while True:
+                threading.Event().wait(1.0)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            if viewer is not None:
+                with _signals_ignored():
+                    viewer.close()
     print("hipdyn viewer: stopped", flush=True)
     return 0
 
 
-def wait_for_stop(poll_s: float = 0.5) -> None:
-    """Block until Ctrl-C (SIGINT) or SIGTERM; both end the viewer cleanly."""
-    stop = threading.Event()
-    in_main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, lambda *_: stop.set()) if in_main else None
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """SIGTERM raises KeyboardInterrupt inside the block (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
-        while not stop.wait(poll_s):
-            pass
-    except KeyboardInterrupt:
-        pass
+        yield
     finally:
-        if in_main:
-            signal.signal(signal.SIGTERM, previous)
+        signal.signal(signal.SIGTERM, previous)
+
+
+@contextlib.contextmanager
+def _signals_ignored():
+    """No SIGINT/SIGTERM inside the block, so shutting down is not itself interrupted."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, signal.SIG_IGN) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
