@@ -190,7 +190,8 @@ def main(argv: list[str] | None = None) -> int:
         return exc.exit_code
     except KeyboardInterrupt:
         print("hipdyn: interrupted; partial results are kept and flagged in the result "
-              "directory (resume with 'hipdyn run --resume DIR')", file=sys.stderr)
+              "directory (resume with 'hipdyn run --resume DIR', or rerun the same 'hipdyn "
+              "sweep' command, which skips finished cases)", file=sys.stderr)
         return 130
 
 

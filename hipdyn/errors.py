@@ -51,3 +51,7 @@ class NonPhysicalStateError(IntegrationError):
 
 class ResultsError(HipdynError):
     """A result directory is missing, incomplete or unreadable."""
+
+
+class ClusterError(HipdynError):
+    """A Dask scheduler that cannot be reached or used for a sweep."""

@@ -238,8 +238,11 @@ def _unknown(kind: str, key: str, known, where: str) -> str:
     return f"{where}: unknown {kind} '{key}'; {hint}"
 
 
-def _resolve_key(key: str, names: set[str]) -> tuple[str, float]:
-    """Map a user key (maybe in another unit) to the SI field name and factor."""
+def resolve_key(key: str, names: set[str]) -> tuple[str, float]:
+    """Map a user key (maybe in another unit suffix) to the SI field name and factor.
+
+    Raises KeyError when ``key`` names no field of ``names``.
+    """
     if key in names:
         return key, 1.0
     for alias, (si, factor) in sorted(UNIT_ALIASES.items(), key=lambda kv: -len(kv[0])):
@@ -260,10 +263,11 @@ def _build_section(name: str, values: dict[str, Any], base, where: str):
     kwargs = {}
     for key, value in values.items():
         try:
-            field_name, factor = _resolve_key(key, names)
+            field_name, factor = resolve_key(key, names)
         except KeyError:
             raise CaseError(_unknown(f"key in [{name}]", key, names, where)) from None
-        kwargs[field_name] = _coerce(value, factor, types[field_name], f"{where}: {name}.{key}")
+        kwargs[field_name] = coerce_value(value, factor, types[field_name],
+                                          f"{where}: {name}.{key}")
     if name == "material" and "couple" in kwargs:
         from hipdyn.couples import couple_material
 
@@ -272,7 +276,11 @@ def _build_section(name: str, values: dict[str, Any], base, where: str):
     return dataclasses.replace(base, **kwargs)
 
 
-def _coerce(value: Any, factor: float, typ: str, where: str):
+def coerce_value(value: Any, factor: float, typ: str, where: str):
+    """Check ``value`` against the field type name ``typ`` and convert it to SI.
+
+    Raises CaseError naming ``where`` when the type is wrong or the number is not finite.
+    """
     if typ == "str":
         if not isinstance(value, str):
             raise CaseError(f"{where}: expected a text value in quotes, got {value!r}")
@@ -288,7 +296,7 @@ def _coerce(value: Any, factor: float, typ: str, where: str):
     if typ.startswith("tuple"):
         if not isinstance(value, (list, tuple)) or len(value) != 3:
             raise CaseError(f"{where}: expected a list of three numbers, got {value!r}")
-        return tuple(_coerce(v, factor, "float", where) for v in value)
+        return tuple(coerce_value(v, factor, "float", where) for v in value)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise CaseError(f"{where}: expected a number, got {value!r}")
     out = float(value) * factor
@@ -311,6 +319,29 @@ def case_from_dict(data: dict[str, Any], where: str = "case") -> Case:
         raise CaseError(f"{where}: {exc}") from None
 
 
+def read_toml(path: str | Path, kind: str = "case") -> tuple[str, dict]:
+    """Text and parsed content of a TOML input file (a case, a sweep ...).
+
+    Raises
+    ------
+    CaseError
+        Missing or unreadable file, or a TOML syntax error (with its line and
+        column), naming the file.
+    """
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise CaseError(f"{path}: no such {kind} file; give the path of a "
+                        f"{kind.upper()}.toml") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"{path}: cannot read the {kind} file as UTF-8 text ({exc})") from None
+    try:
+        return text, tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CaseError(f"{path}: not valid TOML: {exc}; fix that line and run again") from None
+
+
 def load_case(path: str | Path) -> Case:
     """Read CASE.toml.
 
@@ -320,18 +351,7 @@ def load_case(path: str | Path) -> Case:
         Unreadable file, TOML syntax error (with its line and column), unknown
         key, wrong type or impossible value.
     """
-    path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise CaseError(f"{path}: no such case file; give the path of a CASE.toml") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CaseError(f"{path}: cannot read the case file as UTF-8 text ({exc})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseError(f"{path}: not valid TOML: {exc}; fix that line and run again") from None
-    return case_from_dict(data, str(path))
+    return case_from_dict(read_toml(path, "case")[1], str(path))
 
 
 def _require(cond: bool, msg: str) -> None:

@@ -47,6 +47,8 @@ log = logging.getLogger("hipdyn")
 M3_TO_MM3 = 1e9
 M_TO_UM = 1e6
 CYCLES_PER_MC = 1e6
+#: averaging window of the contact-track length [s]
+TRACK_SMOOTHING_S = 10e-3
 
 
 @dataclass
@@ -396,7 +398,14 @@ def _track_metrics(frame, case: Case) -> dict:
         u = frame[[f"contact_dir_{name}_{a}" for a in "xyz"]].to_numpy()
         if len(u) < 2:
             continue
-        length = np.sum(np.linalg.norm(np.diff(u, axis=0), axis=1)) * radius
+        # The length is that of the quasi-steady track: averaged over 10 ms, so the
+        # kHz micro-vibration of the friction case (sampled, aliased, at the output
+        # rate) does not count as track.  The extent below uses every sample.
+        dt = float(np.median(np.diff(frame["time_s"].to_numpy())))
+        width = max(1, round(TRACK_SMOOTHING_S / dt))
+        kernel = np.ones(width) / width
+        smooth = np.column_stack([np.convolve(u[:, i], kernel, mode="valid") for i in range(3)])
+        length = np.sum(np.linalg.norm(np.diff(smooth, axis=0), axis=1)) * radius
         mean = u.mean(axis=0)
         mean /= np.linalg.norm(mean)
         spread = np.degrees(np.arccos(np.clip(u @ mean, -1, 1))).max()

@@ -57,7 +57,7 @@ from pathlib import Path
 from typing import Any
 
 from hipdyn.couples import COUPLES
-from hipdyn.errors import CaseError, HipdynError, ResultsError
+from hipdyn.errors import CaseError, ClusterError, HipdynError, ResultsError
 from hipdyn.params import (
     DAMPING_LAWS,
     FRICTION_LAWS,
@@ -67,9 +67,10 @@ from hipdyn.params import (
     SECTIONS,
     UNIT_ALIASES,
     Case,
-    _coerce,
-    _resolve_key,
     case_from_dict,
+    coerce_value,
+    read_toml,
+    resolve_key,
 )
 from hipdyn.report import is_number, metric_names
 from hipdyn.results import (
@@ -174,7 +175,7 @@ def resolve_parameter(key: str, where: str) -> Parameter:
     try:
         if not name:
             raise KeyError(key)
-        field_name, factor = _resolve_key(name, set(types))
+        field_name, factor = resolve_key(name, set(types))
     except KeyError:
         raise CaseError(_unknown_parameter(key, where)) from None
     return Parameter(key, section, name, field_name, factor, types[field_name])
@@ -221,7 +222,7 @@ def check_value(param: Parameter, value: Any, where: str, root: Path) -> Any:
     label = f"{where} {param.key}"
     if param.section == GAIT_KEY:
         return gait_spec(value, label, root)
-    _coerce(value, param.factor, param.type, label)
+    coerce_value(value, param.factor, param.type, label)
     choices = _CHOICES.get((param.section, param.field))
     if choices is not None and value not in choices:
         close = difflib.get_close_matches(value, choices, n=1, cutoff=0.5)
@@ -324,16 +325,7 @@ def load_sweep(path: str | Path) -> Sweep:
         message names the file and the key).
     """
     path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise CaseError(f"{path}: no such sweep file; give the path of a SWEEP.toml") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CaseError(f"{path}: cannot read the sweep file as UTF-8 text ({exc})") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseError(f"{path}: not valid TOML: {exc}; fix that line and run again") from None
+    text, data = read_toml(path, "sweep")
     sweep = sweep_from_dict(data, where=str(path), root=path.resolve().parent)
     return Sweep(sweep.name if "name" in data else path.stem, sweep.keys, sweep.cases, text,
                  path, sweep.description)
@@ -559,9 +551,9 @@ def _merge(data: dict[str, dict[str, Any]], key: str, value: Any) -> None:
         sec.clear()
     types = _field_types(section) if section in SECTIONS else {}
     try:
-        target = _resolve_key(name, set(types))[0]
+        target = resolve_key(name, set(types))[0]
         # drop an earlier layer's spelling of the same field (e.g. _m vs _um)
-        for other in [k for k in sec if _resolve_key(k, set(types))[0] == target]:
+        for other in [k for k in sec if resolve_key(k, set(types))[0] == target]:
             del sec[other]
     except KeyError:
         pass  # unknown keys are reported by case_from_dict with the closest match
@@ -755,7 +747,7 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
             try:
                 client = Client(scheduler, timeout=f"{SCHEDULER_TIMEOUT_S}s")
             except (OSError, TimeoutError, ValueError) as exc:
-                raise HipdynError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler "
+                raise ClusterError(f"--scheduler {scheduler}: cannot connect to a Dask scheduler "
                                   f"({exc}); check the address (e.g. tcp://127.0.0.1:8786) or "
                                   "omit --scheduler to use a local cluster") from None
         else:
