@@ -93,8 +93,9 @@ def cmd_view(args) -> int:
             viewer = LiveViewer(port=args.port, host=args.host)
             viewer.show(data, options)
             print(f"hipdyn viewer: {viewer.url}  (Ctrl-C to stop)", flush=True)
-            if args.open:
-                viewer.open_browser()
+            if args.open and not viewer.open_browser():
+                print("hipdyn viewer: no browser could be opened; open the URL yourself",
+                      flush=True)
             while True:
                 threading.Event().wait(1.0)
         except KeyboardInterrupt:

@@ -14,6 +14,9 @@ import numpy as np
 from hipdyn.viz.data import M_TO_UM, ViewerError
 
 DEFAULT_COLORMAP = "viridis"
+#: contact-track colours (3D scene and PNG maps), away from the usual colormaps' hues
+TRACK_CUP_RGB = (1.0, 0.1, 0.6)
+TRACK_HEAD_RGB = (0.95, 0.35, 0.0)
 
 #: smallest colour-scale top [m]; an unworn run still gets a valid scale
 MIN_SCALE_TOP_M = 1e-9

@@ -22,14 +22,17 @@ from pathlib import Path
 import numpy as np
 
 from hipdyn.results import Results, write_bytes_atomic
-from hipdyn.viz.colours import DEFAULT_COLORMAP, get_colormap, scale_top_m
+from hipdyn.viz.colours import (
+    DEFAULT_COLORMAP,
+    TRACK_CUP_RGB,
+    TRACK_HEAD_RGB,
+    get_colormap,
+    scale_top_m,
+)
 from hipdyn.viz.data import M_TO_UM, ViewData, ViewerError, load_view_data
 from hipdyn.viz.options import MAP_EXTENT_DEG
 
 MM_PER_M = 1e3
-#: track colours as in the 3D scene (hipdyn.viz.scene)
-TRACK_CUP_COLOUR = "#ff1a99"
-TRACK_HEAD_COLOUR = "#f25900"
 #: directions of the pelvis/femur frame axes, (+, −) (the femur frame is the pelvis
 #: frame at q = 0; lateral is +z for the right hip the URDF models)
 AXIS_NAMES = (("anterior", "posterior"), ("superior", "inferior"), ("lateral", "medial"))
@@ -109,7 +112,8 @@ def axis_label(v: np.ndarray) -> str:
 
 
 def _vector(v: np.ndarray) -> str:
-    return "(" + ", ".join(f"{c:.2f}".replace("-", "−") for c in v) + ")"
+    # round first, then + 0.0 turns −0.0 into 0.0 ("−0.00" reads as a sign error)
+    return "(" + ", ".join(f"{round(float(c), 2) + 0.0:.2f}".replace("-", "−") for c in v) + ")"
 
 
 def _draw_map(ax, field, centre, track, track_colour, top_um, cmap, extent_deg, label):
@@ -174,9 +178,9 @@ def wear_maps_figure(source: str | Path | Results | ViewData, colormap: str = DE
     motion = data.motion if tracks else None
     panels = (
         (ax_cup, data.cup, data.cup_axis, "pole",
-         None if motion is None else motion.contact_dir_cup, TRACK_CUP_COLOUR, "T-Cup"),
+         None if motion is None else motion.contact_dir_cup, TRACK_CUP_RGB, "T-Cup"),
         (ax_head, data.head, wear_centre(data.head), "worn region",
-         None if motion is None else motion.contact_dir_head, TRACK_HEAD_COLOUR, "T-Head"),
+         None if motion is None else motion.contact_dir_head, TRACK_HEAD_RGB, "T-Head"),
     )
     mesh = None
     for ax, field, centre, centre_name, track, colour, label in panels:

@@ -34,6 +34,8 @@ from hipdyn.viz._meshcat import Animation
 from hipdyn.viz._meshcat import geometry as g
 from hipdyn.viz._meshcat import transformations as tf
 from hipdyn.viz.colours import (
+    TRACK_CUP_RGB,
+    TRACK_HEAD_RGB,
     colorbar_png,
     depth_colours,
     get_colormap,
@@ -46,6 +48,7 @@ from hipdyn.viz.options import SceneOptions
 log = logging.getLogger("hipdyn")
 
 ROOT = "hipdyn"
+FEMUR_PATH = f"{ROOT}/explode/femur"
 #: pelvis frame → viewer frame: +90° about x, so superior (+y) is the viewer's up (+z)
 DISPLAY_ROTATION = tf.rotation_matrix(math.pi / 2, [1.0, 0.0, 0.0])
 #: meshcat cylinders run along y, coal/URDF cylinders along z
@@ -82,8 +85,6 @@ SCENE_READY_JS = (
   }
   return true;
 })()""".replace("FOV", repr(CAMERA_FOV_DEG)))
-TRACK_CUP_RGB = (1.0, 0.1, 0.6)
-TRACK_HEAD_RGB = (0.95, 0.35, 0.0)
 BACKGROUND_RGB = (1.0, 1.0, 1.0)
 MM = 1e-3
 #: how far the camera leans from across the explode axis towards the worn direction
@@ -347,7 +348,9 @@ def draw_scene(vis, data: ViewData, options: SceneOptions | None = None) -> Scen
                    else float(options.depth_scale))
     explode_m = options.explode_mm * MM
     root = vis[ROOT]
+    # a new scene replaces the old one completely (LiveViewer.show may be called again)
     root.delete()
+    vis["colorbar"].delete()
     target, camera_offset, bar_pose, bar_height = _camera(data, explode_m, options.colorbar)
     root.set_transform(_translation(-target) @ DISPLAY_ROTATION)
     pelvis = root["pelvis"]
@@ -381,9 +384,6 @@ def draw_scene(vis, data: ViewData, options: SceneOptions | None = None) -> Scen
     _set_view(vis, camera_offset)
     return SceneInfo(depth_scale=depth_scale, scale_top_um=top_m * M_TO_UM,
                      scene_shift_m=-target, camera_position_m=camera_offset)
-
-
-FEMUR_PATH = f"{ROOT}/explode/femur"
 
 
 def _set_pose(target, motion, data: ViewData, row: int, options: SceneOptions) -> None:
