@@ -20,54 +20,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hipdyn import layout
 from hipdyn.contact.laws import FrictionLaw, HertzContact, damping_from_case
 from hipdyn.dynamics import contact, gait_channels, head_observer, head_rhs
 from hipdyn.errors import NonPhysicalStateError
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.integrate import RKF45, STATUS_OBSERVER, check_status, integrate, integrate_compiled
-from hipdyn.layout import (
-    A_EVENTS,
-    A_IMPULSE,
-    A_MAX_PEN,
-    A_MAX_SLIP,
-    A_PEAK_FN,
-    A_PEAK_FT,
-    A_SIZE,
-    A_SLIDE,
-    M_SIZE,
-    N_COLUMNS,
-    OBS_PENETRATION,
-    P_AV0,
-    P_AV1,
-    P_CHI,
-    P_CLEAR,
-    P_COM,
-    P_DTGRID,
-    P_ESTAR,
-    P_FFRAME,
-    P_FRIC,
-    P_GRAV,
-    P_K,
-    P_MASS,
-    P_MAX_PEN,
-    P_MUK,
-    P_MUS,
-    P_PERIOD,
-    P_PEXP,
-    P_PRESSURE_MODE,
-    P_RHEAD,
-    P_RSTAR,
-    P_SIZE,
-    P_TV0,
-    P_VEPS,
-    P_VFLOOR,
-    P_VS,
-    P_WEAR_K,
-    P_WEAR_ON,
-    P_WORN,
-    TIMESERIES_COLUMNS,
-    new_scratch,
-)
 from hipdyn.model import HipModel
 from hipdyn.params import Case
 from hipdyn.wear.surface import WornSurface, empty_wear_tuple
@@ -89,7 +47,7 @@ class CycleResult:
 
     Attributes
     ----------
-    rows : (n_out, N_COLUMNS) time series at the output times
+    rows : (n_out, layout.N_COLUMNS) time series at the output times
     stats : dict of per-cycle scalars (SI)
     counters : dict rhs_evaluations, steps_accepted, steps_rejected
     wall_time_s : simulation wall time of this cycle
@@ -118,7 +76,7 @@ def compile_kernels() -> float:
 
     start = time.perf_counter()
     sim = Simulation(Case(), iso14242_1(samples=16), _warm=True)
-    rows = np.zeros((1, N_COLUMNS))
+    rows = np.zeros((1, layout.N_COLUMNS))
     counters = np.zeros(3, dtype=np.int64)
     y = sim.y.copy()
     integrate_compiled(head_rhs, head_observer, sim.context(rows), 0.0, y, np.array([1e-6]),
@@ -135,28 +93,28 @@ def parameter_vector(case: Case, model: HipModel, gait: GaitCycle, worn: bool,
     hertz = HertzContact.from_case(case)
     friction = FrictionLaw.from_case(case)
     _, dt = gait.spline_table()
-    p = np.zeros(P_SIZE)
-    p[P_MASS] = model.mass_kg
-    p[P_COM:P_COM + 3] = model.com_femur_m
-    p[P_GRAV:P_GRAV + 3] = model.gravity_m_per_s2
-    p[P_RHEAD] = case.geometry.head_radius_m
-    p[P_CLEAR] = case.geometry.radial_clearance_m
-    p[P_K] = hertz.stiffness
-    p[P_CHI] = damping_from_case(case).chi()
-    p[P_VFLOOR] = case.contact.impact_velocity_floor_m_per_s
-    p[P_FRIC] = friction.code
-    (p[P_MUS], p[P_MUK], p[P_VS], p[P_PEXP], p[P_VEPS], p[P_AV0], p[P_AV1],
-     p[P_TV0]) = friction.kernel_params()
-    p[P_PERIOD] = gait.period_s
-    p[P_DTGRID] = dt
-    p[P_FFRAME] = 1.0 if gait.force_frame == "femur" else 0.0
-    p[P_ESTAR] = hertz.effective_modulus_Pa
-    p[P_RSTAR] = hertz.effective_radius_m
-    p[P_WORN] = 1.0 if worn else 0.0
-    p[P_WEAR_ON] = 1.0 if wear_on else 0.0
-    p[P_WEAR_K] = case.material.wear_factor_m2_per_N
-    p[P_PRESSURE_MODE] = pressure_mode
-    p[P_MAX_PEN] = max_penetration_m(case)
+    p = np.zeros(layout.P_SIZE)
+    p[layout.P_MASS] = model.mass_kg
+    p[layout.P_COM:layout.P_COM + 3] = model.com_femur_m
+    p[layout.P_GRAV:layout.P_GRAV + 3] = model.gravity_m_per_s2
+    p[layout.P_RHEAD] = case.geometry.head_radius_m
+    p[layout.P_CLEAR] = case.geometry.radial_clearance_m
+    p[layout.P_K] = hertz.stiffness
+    p[layout.P_CHI] = damping_from_case(case).chi()
+    p[layout.P_VFLOOR] = case.contact.impact_velocity_floor_m_per_s
+    p[layout.P_FRIC] = friction.code
+    # the friction kernel's arguments occupy consecutive slots, in kernel order
+    p[layout.P_MUS:layout.P_TV0 + 1] = friction.kernel_params()
+    p[layout.P_PERIOD] = gait.period_s
+    p[layout.P_DTGRID] = dt
+    p[layout.P_FFRAME] = 1.0 if gait.force_frame == "femur" else 0.0
+    p[layout.P_ESTAR] = hertz.effective_modulus_Pa
+    p[layout.P_RSTAR] = hertz.effective_radius_m
+    p[layout.P_WORN] = 1.0 if worn else 0.0
+    p[layout.P_WEAR_ON] = 1.0 if wear_on else 0.0
+    p[layout.P_WEAR_K] = case.material.wear_factor_m2_per_N
+    p[layout.P_PRESSURE_MODE] = pressure_mode
+    p[layout.P_MAX_PEN] = max_penetration_m(case)
     return p
 
 
@@ -215,9 +173,9 @@ class Simulation:
             self.wear = head.kernel_arrays(cell_level) + cup.kernel_arrays(cell_level)
         else:
             self.wear = empty_wear_tuple()
-        self.mem = np.zeros(M_SIZE)
-        self.acc = np.zeros(A_SIZE)
-        self.scratch = new_scratch()
+        self.mem = np.zeros(layout.M_SIZE)
+        self.acc = np.zeros(layout.A_SIZE)
+        self.scratch = layout.new_scratch()
         self.grids = (grid_cup, grid_head)
         self.t = 0.0
         self.y = self.initial_state()
@@ -230,7 +188,7 @@ class Simulation:
 
     def record_wear(self, on: bool) -> None:
         """Switch Archard accumulation on or off (e.g. off during warm-up cycles)."""
-        self.P[P_WEAR_ON] = 1.0 if (on and self.wear_on) else 0.0
+        self.P[layout.P_WEAR_ON] = 1.0 if (on and self.wear_on) else 0.0
 
     def initial_state(self) -> np.ndarray:
         """At rest, ``initial_gap_m`` short of the wall along the initial load.
@@ -259,7 +217,7 @@ class Simulation:
     def run_cycle(self, duration_s: float | None = None) -> CycleResult:
         """Integrate one gait period (or ``duration_s``) from the current state."""
         t_out = self.output_times(duration_s)
-        rows = np.zeros((t_out.size, N_COLUMNS))
+        rows = np.zeros((t_out.size, layout.N_COLUMNS))
         self.acc[:] = 0.0
         for k in (1, 9):
             self.wear[k][:] = 0.0
@@ -284,14 +242,14 @@ class Simulation:
         t_out = self.output_times()
         n_out = t_out.size
         steps = max(steps_per_cycle // n_out, 1) * n_out
-        rows = np.zeros((n_out, N_COLUMNS))
+        rows = np.zeros((n_out, layout.N_COLUMNS))
         self.acc[:] = 0.0
         for k in (1, 9):
             self.wear[k][:] = 0.0
         saved = self.P.copy()
         # equilibrium: no damping, no friction
-        self.P[P_CHI] = 0.0
-        self.P[P_FRIC] = 0.0
+        self.P[layout.P_CHI] = 0.0
+        self.P[layout.P_FRIC] = 0.0
         start = time.perf_counter()
         status = quasistatic_cycle(self.context(rows), self.t, self.gait.period_s, steps, t_out)
         wall = time.perf_counter() - start
@@ -303,7 +261,7 @@ class Simulation:
 
     def _check(self, status: int, t: float, h: float) -> None:
         phase = (t % self.gait.period_s) / self.gait.period_s * 100
-        if status == STATUS_OBSERVER + OBS_PENETRATION:
+        if status == STATUS_OBSERVER + layout.OBS_PENETRATION:
             raise NonPhysicalStateError(
                 f"penetration exceeded {max_penetration_m(self.case) * 1e6:.1f} µm "
                 f"at t = {t:.6f} s ({phase:.1f} % of the cycle); head centre = "
@@ -315,16 +273,16 @@ class Simulation:
     def _result(self, rows, counters, wall) -> CycleResult:
         a = self.acc
         stats = {
-            "sliding_distance_m": a[A_SLIDE],
-            "peak_contact_force_N": a[A_PEAK_FN],
-            "max_penetration_m": a[A_MAX_PEN],
-            "contact_events": int(a[A_EVENTS]),
-            "contact_impulse_Ns": a[A_IMPULSE],
-            "max_slip_speed_m_per_s": a[A_MAX_SLIP],
-            "peak_friction_force_N": a[A_PEAK_FT],
+            "sliding_distance_m": a[layout.A_SLIDE],
+            "peak_contact_force_N": a[layout.A_PEAK_FN],
+            "max_penetration_m": a[layout.A_MAX_PEN],
+            "contact_events": int(a[layout.A_EVENTS]),
+            "contact_impulse_Ns": a[layout.A_IMPULSE],
+            "max_slip_speed_m_per_s": a[layout.A_MAX_SLIP],
+            "peak_friction_force_N": a[layout.A_PEAK_FT],
         }
         hertz = HertzContact.from_case(self.case)
-        stats["peak_contact_pressure_Pa"] = float(hertz.peak_pressure(a[A_PEAK_FN]))
+        stats["peak_contact_pressure_Pa"] = float(hertz.peak_pressure(a[layout.A_PEAK_FN]))
         return CycleResult(
             rows=rows, stats=stats,
             counters={"rhs_evaluations": int(counters[0]), "steps_accepted": int(counters[1]),
@@ -355,7 +313,7 @@ class Simulation:
 
         def rhs(t, y, ctx, out):
             q, v = y[:6], y[6:]
-            gait_channels(t, P[P_PERIOD], P[P_DTGRID], self.coef, val, d1, d2)
+            gait_channels(t, P[layout.P_PERIOD], P[layout.P_DTGRID], self.coef, val, d1, d2)
             pin.forwardKinematics(model.model, model.data, q, v)
             r = model.data.oMi[model.femur_joint].rotation
             scratch[0][:] = r
@@ -363,7 +321,7 @@ class Simulation:
                                                  pin.LOCAL_WORLD_ALIGNED).angular
             y6[:3], y6[3:] = q[:3], v[:3]
             contact(y6, P, grid_cup, grid_head, mem, scratch)
-            f_hip = r @ val[3:6] if P[P_FFRAME] > 0.5 else val[3:6]
+            f_hip = r @ val[3:6] if P[layout.P_FFRAME] > 0.5 else val[3:6]
             fn = scratch[7][2]
             force = -fn * scratch[4] + scratch[6] - f_hip
             a, lam = model.kkt_accelerations(q, v, force, d2[:3], q[3:] - val[:3],
@@ -376,10 +334,10 @@ class Simulation:
             return head_observer(t_old, np.r_[y_old[:3], y_old[6:9]], t_new,
                                  np.r_[y_new[:3], y_new[6:9]], h, j, ctx)
 
-        gait_channels(self.t, P[P_PERIOD], P[P_DTGRID], self.coef, val, d1, d2)
+        gait_channels(self.t, P[layout.P_PERIOD], P[layout.P_DTGRID], self.coef, val, d1, d2)
         y = np.concatenate([self.y[:3], val[:3], self.y[3:], d1[:3]])
         t_out = self.output_times(duration_s)
-        rows = np.zeros((t_out.size, N_COLUMNS))
+        rows = np.zeros((t_out.size, layout.N_COLUMNS))
         self.acc[:] = 0.0
         counters = np.zeros(3, dtype=np.int64)
         i = self.case.integrator
@@ -403,4 +361,4 @@ def timeseries_frame(rows: np.ndarray):
     """The time series rows as a pandas DataFrame with unit-named columns."""
     import pandas as pd
 
-    return pd.DataFrame(rows, columns=list(TIMESERIES_COLUMNS))
+    return pd.DataFrame(rows, columns=list(layout.TIMESERIES_COLUMNS))

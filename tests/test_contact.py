@@ -161,3 +161,13 @@ def test_coal_gap_when_separated(proximity):
         # a facet plane lies inside the sphere by at most the sag
         assert gap - prox.max_sag() - 1e-12 <= measured <= gap + 1e-12
     assert prox.penetration((c - 5e-6) * n)[0] == 0.0
+
+
+def test_friction_kernel_slots_are_consecutive():
+    """simulate.parameter_vector writes the friction kernel's arguments as one slice."""
+    from hipdyn import layout
+
+    slots = [layout.P_MUS, layout.P_MUK, layout.P_VS, layout.P_PEXP, layout.P_VEPS,
+             layout.P_AV0, layout.P_AV1, layout.P_TV0]
+    assert slots == list(range(layout.P_MUS, layout.P_TV0 + 1))
+    assert len(slots) == len(_friction("stribeck").kernel_params())
