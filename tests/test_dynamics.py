@@ -155,3 +155,22 @@ def test_kkt_equals_reduced_with_friction_short_window(iso_gait):
     assert np.abs(a.rows[:, 5:8] - b.rows[:, 5:8]).max() * 1e3 < 1.0
     assert np.abs(a.rows[:, 5:8]).max() > 40.0, "the head centre actually reached the wall"
     assert b.stats["peak_friction_force_N"] > 10.0
+
+
+def test_pinocchio_kkt_matches_explicit_numpy_kkt():
+    """pin.forwardDynamics with J = [0 I] solves exactly the assembled KKT system."""
+    from hipdyn.model import HipModel
+
+    model = HipModel()
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q = np.r_[rng.normal(size=3) * 2e-5, rng.normal(size=3) * 0.4]
+        v = rng.normal(size=6)
+        args = (q, v, rng.normal(size=3) * 2000, rng.normal(size=3) * 20,
+                rng.normal(size=3) * 1e-6, rng.normal(size=3) * 1e-4)
+        a1, lam1 = model.kkt_accelerations(*args)
+        a2, lam2 = model.kkt_accelerations_numpy(*args)
+        assert np.allclose(a1, a2, rtol=1e-10, atol=1e-8)
+        assert np.allclose(lam1, lam2, rtol=1e-10, atol=1e-10)
+        # the driving constraints hold: rotational accelerations are the prescribed ones
+        assert np.allclose(a1[3:], args[3] - 2 * 5.0 * args[5] - 25.0 * args[4], atol=1e-9)
