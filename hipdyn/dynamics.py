@@ -64,8 +64,10 @@ from hipdyn.layout import (
     P_FRIC,
     P_GRAV,
     P_K,
+    P_KEF,
     P_MASS,
     P_MAX_PEN,
+    P_MODEL,
     P_MUK,
     P_MUS,
     P_PERIOD,
@@ -87,6 +89,7 @@ from hipdyn.layout import (
     S_SLIP,
 )
 from hipdyn.wear.archard import archard_step
+from hipdyn.wear.lookup import depth_lookup
 
 
 @numba.njit(cache=True)
@@ -169,28 +172,6 @@ def prescribed_motion(t, P, coef, scratch):
 
 
 @numba.njit(cache=True)
-def depth_lookup(grid, ux, uy, uz):
-    """Bilinear wear depth [m] at unit direction u on a latitude–longitude grid.
-
-    ``grid`` has shape (n_lat + 1, n_lon + 1): latitude asin(u_z) from −π/2 to
-    π/2, longitude atan2(u_y, u_x) from −π to π (poles on ±z, away from the
-    contact tracks, which stay near +y).
-    """
-    nlat = grid.shape[0] - 1
-    nlon = grid.shape[1] - 1
-    lat = math.asin(max(-1.0, min(1.0, uz)))
-    lon = math.atan2(uy, ux)
-    x = (lat + 0.5 * math.pi) / math.pi * nlat
-    z = (lon + math.pi) / (2.0 * math.pi) * nlon
-    i = min(int(x), nlat - 1)
-    j = min(int(z), nlon - 1)
-    fx = x - i
-    fz = z - j
-    return ((1 - fx) * ((1 - fz) * grid[i, j] + fz * grid[i, j + 1])
-            + fx * ((1 - fz) * grid[i + 1, j] + fz * grid[i + 1, j + 1]))
-
-
-@numba.njit(cache=True)
 def effective_clearance(P, depth_cup, depth_head, r, nx, ny, nz):
     """``c_eff(n) = c + h_cup(n) + h_head(Rᵀn)`` [m] for the unit direction n (pelvis frame).
 
@@ -208,12 +189,55 @@ def effective_clearance(P, depth_cup, depth_head, r, nx, ny, nz):
 
 
 @numba.njit(cache=True)
-def contact(y, P, depth_cup, depth_head, mem, scratch):
+def foundation_force(ex, ey, ez, norm_e, P, ef, offset, out):
+    """Elastic-foundation resultant over the cup nodes (cup liner on a rigid backing).
+
+    Each cup node i at direction u_i carries ``p_i = K_ef · ov_i`` on its area A_i,
+    with the overlap ``ov_i = e·u_i − c − h_cup,i − offset`` (linearised: |e|²/2R is
+    1e-7 m), ``offset`` being the head's wear depth at the contact centre.  Writes
+    ``Σ p_i A_i u_i`` into ``out`` and returns the largest overlap [m] (or −1 when
+    no node overlaps).
+    """
+    nodes, areas, depth, centres, ccos, csin, start, members = (
+        ef[0], ef[1], ef[2], ef[3], ef[4], ef[5], ef[6], ef[7])
+    out[0] = 0.0
+    out[1] = 0.0
+    out[2] = 0.0
+    clear = P[P_CLEAR]
+    x0 = clear / norm_e
+    if x0 >= 1.0:
+        return -1.0
+    s0 = math.sqrt(1.0 - x0 * x0)
+    nx, ny, nz = ex / norm_e, ey / norm_e, ez / norm_e
+    k = P[P_KEF]
+    ov_max = -1.0
+    for c in range(centres.shape[0]):
+        d = centres[c, 0] * nx + centres[c, 1] * ny + centres[c, 2] * nz
+        # ov > 0 needs cos(angle(u, n)) > c/|e|: visit cells that reach that cap
+        if d < x0 * ccos[c] - s0 * csin[c]:
+            continue
+        for m in range(start[c], start[c + 1]):
+            i = members[m]
+            ux, uy, uz = nodes[i, 0], nodes[i, 1], nodes[i, 2]
+            ov = ex * ux + ey * uy + ez * uz - clear - depth[i] - offset
+            if ov > 0.0:
+                w = k * ov * areas[i]
+                out[0] += w * ux
+                out[1] += w * uy
+                out[2] += w * uz
+                if ov > ov_max:
+                    ov_max = ov
+    return ov_max
+
+
+@numba.njit(cache=True)
+def contact(y, P, depth_cup, depth_head, mem, scratch, ef):
     """Normal and friction force on the head for state ``y`` (after prescribed_motion).
 
     Fills n, v_T, F_T and the scalars δ, δ̇, F_N, |v_T|, |e|, c_eff, µ in scratch.
-    The contact normal is n = e/|e| (head centre away from cup centre); the
-    contact force on the head is −F_N n + F_T.
+    Hertz: the contact normal is n = e/|e| (head centre away from cup centre).
+    Elastic foundation: n is the direction of the foundation's resultant and δ
+    the largest node overlap.  The contact force on the head is −F_N n + F_T.
     """
     r, om, nrm, vt, ft, sc = scratch[0], scratch[1], scratch[4], scratch[5], scratch[6], scratch[7]
     ex, ey, ez = y[0], y[1], y[2]
@@ -239,6 +263,21 @@ def contact(y, P, depth_cup, depth_head, mem, scratch):
     c_eff = effective_clearance(P, depth_cup, depth_head, r, nx, ny, nz)
     sc[S_CEFF] = c_eff
     delta = norm_e - c_eff
+    f_elastic = 0.0
+    if P[P_MODEL] > 0.5:
+        offset = 0.0
+        if P[P_WORN] > 0.5:
+            hx = r[0, 0] * nx + r[1, 0] * ny + r[2, 0] * nz
+            hy = r[0, 1] * nx + r[1, 1] * ny + r[2, 1] * nz
+            hz = r[0, 2] * nx + r[1, 2] * ny + r[2, 2] * nz
+            offset = depth_lookup(depth_head, hx, hy, hz)
+        fv = sc[26:29]
+        ov_max = foundation_force(ex, ey, ez, norm_e, P, ef, offset, fv)
+        f_elastic = math.sqrt(fv[0] ** 2 + fv[1] ** 2 + fv[2] ** 2)
+        if ov_max > 0.0 and f_elastic > 0.0:
+            delta = ov_max
+            nx, ny, nz = fv[0] / f_elastic, fv[1] / f_elastic, fv[2] / f_elastic
+            nrm[0], nrm[1], nrm[2] = nx, ny, nz
     vx, vy, vz = y[3], y[4], y[5]
     delta_dot = vx * nx + vy * ny + vz * nz
     sc[S_DELTA] = delta
@@ -254,7 +293,11 @@ def contact(y, P, depth_cup, depth_head, mem, scratch):
         v_imp = max(mem[M_VIMPACT], P[P_VFLOOR])
     else:
         v_imp = max(abs(delta_dot), P[P_VFLOOR])
-    fn = normal_force(P[P_K], P[P_CHI], delta, delta_dot, v_imp)
+    if P[P_MODEL] > 0.5:
+        fn = f_elastic * (1.0 + P[P_CHI] * delta_dot / v_imp)
+        fn = fn if fn > 0.0 else 0.0
+    else:
+        fn = normal_force(P[P_K], P[P_CHI], delta, delta_dot, v_imp)
     sc[S_FN] = fn
     # slip velocity of the head's contact point: v = ė + ω × (R_head n)
     rh = P[P_RHEAD]
@@ -283,7 +326,7 @@ def head_rhs(t, y, ctx, dydt):
     P, coef, depth_cup, depth_head, mem = ctx[0], ctx[1], ctx[2], ctx[3], ctx[4]
     scratch = ctx[8]
     prescribed_motion(t, P, coef, scratch)
-    contact(y, P, depth_cup, depth_head, mem, scratch)
+    contact(y, P, depth_cup, depth_head, mem, scratch, ctx[9])
     r, om, al, fhip, nrm, ft, sc = (scratch[0], scratch[1], scratch[2], scratch[3],
                                     scratch[4], scratch[6], scratch[7])
     m = P[P_MASS]
@@ -362,9 +405,16 @@ def write_row(t, y, P, scratch, row):
     row[24] = qy * ft[2] - qz * ft[1]
     row[25] = qz * ft[0] - qx * ft[2]
     row[26] = qx * ft[1] - qy * ft[0]
-    a, p0 = hertz_patch(fn, P[P_ESTAR], P[P_RSTAR])
-    row[27] = p0 * 1e-6
-    row[28] = a * 1e3
+    if P[P_MODEL] > 0.5:
+        # foundation: the largest node pressure and the rim of the overlap cap
+        delta = max(sc[S_DELTA], 0.0)
+        x0 = min(P[P_CLEAR] / max(sc[S_NORM_E], 1e-15), 1.0)
+        row[27] = P[P_KEF] * delta * 1e-6 if fn > 0.0 else 0.0
+        row[28] = rh * math.sqrt(1.0 - x0 * x0) * 1e3 if fn > 0.0 else 0.0
+    else:
+        a, p0 = hertz_patch(fn, P[P_ESTAR], P[P_RSTAR])
+        row[27] = p0 * 1e-6
+        row[28] = a * 1e3
 
 
 @numba.njit(cache=True)
@@ -408,7 +458,8 @@ def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
     P, coef, depth_cup, depth_head, mem, acc, rows, wear, scratch = (
         ctx[0], ctx[1], ctx[2], ctx[3], ctx[4], ctx[5], ctx[6], ctx[7], ctx[8])
     prescribed_motion(t_new, P, coef, scratch)
-    contact(y_new, P, depth_cup, depth_head, mem, scratch)
+    ef = ctx[9]
+    contact(y_new, P, depth_cup, depth_head, mem, scratch, ef)
     sc = scratch[7]
     delta = sc[S_DELTA]
     fn = sc[S_FN]
@@ -422,7 +473,7 @@ def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
             mem[M_INCONTACT] = 1.0
             acc[A_EVENTS] += 1.0
             # the force at the new state uses the new impact velocity
-            contact(y_new, P, depth_cup, depth_head, mem, scratch)
+            contact(y_new, P, depth_cup, depth_head, mem, scratch, ef)
             fn = sc[S_FN]
     else:
         mem[M_INCONTACT] = 0.0
@@ -438,7 +489,7 @@ def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
     ftn = scratch[6]
     acc[A_PEAK_FT] = max(acc[A_PEAK_FT], math.sqrt(ftn[0] ** 2 + ftn[1] ** 2 + ftn[2] ** 2))
     if P[P_WEAR_ON] > 0.5 and fn > 0.0:
-        archard_step(y_new, P, scratch, wear, dt)
+        archard_step(y_new, P, scratch, wear, dt, ef)
     if out_index >= 0 and out_index < rows.shape[0]:
         write_row(t_new, y_new, P, scratch, rows[out_index])
     if delta > P[P_MAX_PEN]:

@@ -14,7 +14,13 @@ P_RHEAD, P_CLEAR, P_K, P_CHI, P_VFLOOR = 7, 8, 9, 10, 11
 P_FRIC, P_MUS, P_MUK, P_VS, P_PEXP, P_VEPS, P_AV0, P_AV1, P_TV0 = 12, 13, 14, 15, 16, 17, 18, 19, 20
 P_PERIOD, P_DTGRID, P_FFRAME, P_ESTAR, P_RSTAR, P_WORN = 21, 22, 23, 24, 25, 26
 P_WEAR_ON, P_WEAR_K, P_PRESSURE_MODE, P_MAX_PEN = 27, 28, 29, 30
-P_SIZE = 32
+#: normal contact model (0 Hertz, 1 elastic foundation) and the foundation modulus [Pa/m]
+P_MODEL, P_KEF = 31, 32
+P_SIZE = 34
+
+MODEL_HERTZ, MODEL_FOUNDATION = 0, 1
+#: pressure mode of the wear kernel for the elastic foundation (pressure from the overlap)
+PRESSURE_FOUNDATION = 3
 
 # ---- contact memory -------------------------------------------------------------------
 M_VIMPACT, M_INCONTACT, M_SLIP_PREV, M_FN_PREV = 0, 1, 2, 3

@@ -77,12 +77,20 @@ class Contact:
     initial load; the gentle first impact (``sqrt(2 F0 gap / m)``, ~0.012 m/s
     for 300 N, 0.45 kg and 0.1 µm) is the contact event whose impact velocity the
     hysteresis damping refers to for as long as the contact persists.
+
+    ``model``: ``"hertz"`` (conformal Hertz, PHYSICS.md §3) or
+    ``"elastic-foundation"``: the cup as a liner of ``liner_thickness_m`` on a
+    rigid backing against a rigid head, pressure ``K_ef · overlap`` on every cup
+    node with ``K_ef = (1−ν)E / ((1+ν)(1−2ν) t)`` (the field's law for
+    polyethylene, and one that sees the worn cup node by node).
     """
 
     damping: str = "lankarani-nikravesh"
     restitution_coefficient: float = 0.9
     impact_velocity_floor_m_per_s: float = 1e-4
     initial_gap_m: float = 1e-7
+    model: str = "hertz"
+    liner_thickness_m: float = 0.006
 
 
 @dataclass(frozen=True)
@@ -175,6 +183,7 @@ SECTIONS: dict[str, type] = {
 DAMPING_LAWS = ("lankarani-nikravesh", "flores", "hunt-crossley", "none")
 FRICTION_LAWS = ("stribeck", "ambrosio", "threlfall", "none")
 RUN_MODES = ("dynamic", "quasistatic")
+CONTACT_MODELS = ("hertz", "elastic-foundation")
 RUN_PATHS = ("reduced", "kkt")
 PRESSURE_MODES = ("hertz", "mean", "peak")
 
@@ -397,6 +406,13 @@ def validate(case: Case) -> Case:
              f"contact.restitution_coefficient = {c.restitution_coefficient}: must be in (0, 1]")
     _require(c.impact_velocity_floor_m_per_s > 0,
              "contact.impact_velocity_floor_m_per_s must be > 0")
+    _require(c.model in CONTACT_MODELS, _unknown("contact model", c.model, CONTACT_MODELS,
+                                                 "contact.model"))
+    _require(0 < c.liner_thickness_m < g.head_radius_m,
+             f"contact.liner_thickness_m = {c.liner_thickness_m}: must be > 0 and below the "
+             "head radius (liners are 3–12 mm; use liner_thickness_mm)")
+    _require(not (c.model == "elastic-foundation" and case.run.mode == "quasistatic"),
+             "run.mode = 'quasistatic' supports contact.model = 'hertz' only")
     _require(0 <= c.initial_gap_m < g.radial_clearance_m,
              f"contact.initial_gap_m = {c.initial_gap_m}: must be in [0, radial clearance)")
     _require(f.law in FRICTION_LAWS, _unknown("friction law", f.law, FRICTION_LAWS,

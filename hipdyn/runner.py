@@ -77,11 +77,11 @@ def case_warnings(case: Case) -> list[str]:
     """Modelling caveats that belong in the output."""
     out = []
     couple = COUPLES.get(case.material.couple)
-    if couple is not None and not couple.hertz_adequate:
+    if couple is not None and not couple.hertz_adequate and case.contact.model == "hertz":
         out.append(f"couple '{case.material.couple}': Hertz theory overestimates the contact "
                    "pressure and underestimates the patch for a soft polyethylene liner; treat "
                    "pressures as indicative (volumetric wear from Archard depends on k·F·s and "
-                   "is less affected)")
+                   "is less affected); contact.model = \"elastic-foundation\" is the better law")
     return out
 
 
@@ -188,7 +188,7 @@ class CaseRunner:
         that modelling error is visible per geometry update.
         """
         from hipdyn.contact.proximity import CupProximity
-        from hipdyn.dynamics import depth_lookup
+        from hipdyn.wear.lookup import depth_lookup
 
         e = self._last_state[:3]
         n = e / np.linalg.norm(e)
@@ -332,7 +332,7 @@ class CaseRunner:
         summary.update(_track_metrics(frame[frame["update"] == st.update - 1], case))
         if summary.get("rim_margin_min_deg", 1.0) < 0:
             self.warnings.append(
-                f"edge loading: the Hertz patch crosses the cup rim by "
+                f"edge loading: the contact patch crosses the cup rim by "
                 f"{-summary['rim_margin_min_deg']:.1f}° (cup inclination "
                 f"{case.geometry.cup_inclination_deg}°); the spherical contact model does not "
                 "hold there")

@@ -115,7 +115,26 @@ def parameter_vector(case: Case, model: HipModel, gait: GaitCycle, worn: bool,
     p[layout.P_WEAR_K] = case.material.wear_factor_m2_per_N
     p[layout.P_PRESSURE_MODE] = pressure_mode
     p[layout.P_MAX_PEN] = max_penetration_m(case)
+    if case.contact.model == "elastic-foundation":
+        p[layout.P_MODEL] = layout.MODEL_FOUNDATION
+        p[layout.P_KEF] = foundation_modulus(case)
+        p[layout.P_PRESSURE_MODE] = layout.PRESSURE_FOUNDATION
     return p
+
+
+def empty_foundation_tuple(grids: tuple | None = None) -> tuple:
+    """The foundation tuple of a Hertz contact: empty node arrays the kernels never read."""
+    if grids is None:
+        grids = (np.zeros((2, 2)), np.zeros((2, 2)))
+    w = empty_wear_tuple()
+    return (w[0], w[2], w[1], w[3], w[4], w[5], w[6], w[7], w[1], *grids)
+
+
+def foundation_modulus(case: Case) -> float:
+    """``K_ef = (1−ν)E / ((1+ν)(1−2ν) t)`` of the cup liner [Pa/m] (rigid backing and head)."""
+    m, t = case.material, case.contact.liner_thickness_m
+    e, nu = m.cup_youngs_modulus_Pa, m.cup_poisson_ratio
+    return (1 - nu) * e / ((1 + nu) * (1 - 2 * nu) * t)
 
 
 def max_penetration_m(case: Case) -> float:
@@ -177,6 +196,7 @@ class Simulation:
         self.acc = np.zeros(layout.A_SIZE)
         self.scratch = layout.new_scratch()
         self.grids = (grid_cup, grid_head)
+        self.ef = self._foundation_tuple(cell_level)
         self.t = 0.0
         self.y = self.initial_state()
         self.h = INITIAL_STEP_S
@@ -185,6 +205,21 @@ class Simulation:
         self.cycles_done = 0
         if not _warm:
             compile_kernels()
+
+    def _foundation_tuple(self, cell_level: int) -> tuple:
+        """Cup nodes, areas, current depths and cells, head depths, lookup grids.
+
+        Empty arrays for Hertz contact (the kernels then never read them).
+        """
+        if self.case.contact.model != "elastic-foundation":
+            return empty_foundation_tuple(self.grids)
+        if self.head is None:
+            from hipdyn.runner import surfaces_for
+
+            self.head, self.cup = surfaces_for(self.case)
+        cup = self.cup.kernel_arrays(cell_level)
+        return (cup[0], cup[2], np.ascontiguousarray(self.cup.depth_m), *cup[3:],
+                np.ascontiguousarray(self.head.depth_m), *self.grids)
 
     def record_wear(self, on: bool) -> None:
         """Switch Archard accumulation on or off (e.g. off during warm-up cycles)."""
@@ -206,7 +241,7 @@ class Simulation:
 
     def context(self, rows: np.ndarray) -> tuple:
         return (self.P, self.coef, self.grids[0], self.grids[1], self.mem, self.acc, rows,
-                self.wear, self.scratch)
+                self.wear, self.scratch, self.ef)
 
     def output_times(self, duration_s: float | None = None) -> np.ndarray:
         """Output times over the next ``duration_s`` (default one gait period)."""
@@ -281,8 +316,13 @@ class Simulation:
             "max_slip_speed_m_per_s": a[layout.A_MAX_SLIP],
             "peak_friction_force_N": a[layout.A_PEAK_FT],
         }
-        hertz = HertzContact.from_case(self.case)
-        stats["peak_contact_pressure_Pa"] = float(hertz.peak_pressure(a[layout.A_PEAK_FN]))
+        if self.case.contact.model == "elastic-foundation":
+            # the largest node pressure: K_ef times the largest overlap
+            stats["peak_contact_pressure_Pa"] = self.P[layout.P_KEF] * max(
+                a[layout.A_MAX_PEN], 0.0)
+        else:
+            hertz = HertzContact.from_case(self.case)
+            stats["peak_contact_pressure_Pa"] = float(hertz.peak_pressure(a[layout.A_PEAK_FN]))
         return CycleResult(
             rows=rows, stats=stats,
             counters={"rhs_evaluations": int(counters[0]), "steps_accepted": int(counters[1]),
@@ -320,7 +360,7 @@ class Simulation:
             scratch[1][:] = pin.getFrameVelocity(model.model, model.data, model.head_frame,
                                                  pin.LOCAL_WORLD_ALIGNED).angular
             y6[:3], y6[3:] = q[:3], v[:3]
-            contact(y6, P, grid_cup, grid_head, mem, scratch)
+            contact(y6, P, grid_cup, grid_head, mem, scratch, self.ef)
             f_hip = r @ val[3:6] if P[layout.P_FFRAME] > 0.5 else val[3:6]
             fn = scratch[7][2]
             force = -fn * scratch[4] + scratch[6] - f_hip

@@ -14,7 +14,7 @@ from hipdyn.layout import P_SIZE, S_FN, new_scratch
 from hipdyn.params import Case
 from hipdyn.results import load_results
 from hipdyn.runner import run_case, surfaces_for
-from hipdyn.simulate import parameter_vector
+from hipdyn.simulate import empty_foundation_tuple, parameter_vector
 from hipdyn.wear.archard import archard_step
 
 
@@ -36,7 +36,7 @@ def _slide(case: Case, force: float, omega: float, duration: float, steps: int):
         angle = omega * (i + 0.5) * dt - 0.5 * omega * duration
         c, sn = np.cos(angle), np.sin(angle)
         s[0][:] = [[c, -sn, 0], [sn, c, 0], [0, 0, 1]]
-        archard_step(y, p, s, wear, dt)
+        archard_step(y, p, s, wear, dt, empty_foundation_tuple())
     return head, cup, wear[1], wear[9]
 
 
@@ -76,7 +76,7 @@ def test_pressure_modes_order():
         s[1][:] = [0.0, 0.0, 1.0]
         s[4][:] = [0.0, 1.0, 0.0]
         s[7][S_FN] = 3000.0
-        archard_step(np.zeros(6), p, s, wear, 1e-3)
+        archard_step(np.zeros(6), p, s, wear, 1e-3, empty_foundation_tuple())
         depths[mode] = wear[9].max()
     assert depths[1] == pytest.approx(2 / 3 * depths[2], rel=1e-9), "mean = 2/3 peak"
     assert depths[0] == pytest.approx(depths[2], rel=0.02), "Hertz centre node sees ~p0"

@@ -32,15 +32,35 @@ import math
 import numba
 import numpy as np
 
-from hipdyn.layout import P_ESTAR, P_PRESSURE_MODE, P_RHEAD, P_RSTAR, P_WEAR_K, S_FN
+from hipdyn.layout import (
+    P_CLEAR,
+    P_ESTAR,
+    P_PRESSURE_MODE,
+    P_RHEAD,
+    P_RSTAR,
+    P_WEAR_K,
+    PRESSURE_FOUNDATION,
+    S_FN,
+)
+from hipdyn.wear.lookup import depth_lookup
 
 PRESSURE_MODES = {"hertz": 0, "mean": 1, "peak": 2}
 
 
 @numba.njit(cache=True)
+def _weight(mode, cos_un, rh2, inv_a2, norm_e, clear, depth_i, offset):
+    """Relative pressure at a node: Hertz √(1 − ρ²/a²), or the foundation overlap [m]."""
+    if mode == PRESSURE_FOUNDATION:
+        ov = norm_e * cos_un - clear - depth_i - offset
+        return ov if ov > 0.0 else 0.0
+    s = 1.0 - 2.0 * rh2 * (1.0 - cos_un) * inv_a2
+    return math.sqrt(s) if s > 0.0 else 0.0
+
+
+@numba.njit(cache=True)
 def _patch_weight(nodes, areas, centres, ccos, csin, start, members, nx, ny, nz, cos_b,
-                  sin_b, inv_a2, rh2):
-    """Σ A_i √(1 − ρ_i²/a²) over the nodes in the patch (the discrete Hertz integral)."""
+                  sin_b, inv_a2, rh2, mode, norm_e, clear, depth, offset):
+    """Σ A_i w_i over the nodes in the patch (the discrete pressure integral)."""
     total = 0.0
     for c in range(centres.shape[0]):
         d = centres[c, 0] * nx + centres[c, 1] * ny + centres[c, 2] * nz
@@ -49,27 +69,33 @@ def _patch_weight(nodes, areas, centres, ccos, csin, start, members, nx, ny, nz,
         for m in range(start[c], start[c + 1]):
             i = members[m]
             cos_un = nodes[i, 0] * nx + nodes[i, 1] * ny + nodes[i, 2] * nz
-            s = 1.0 - 2.0 * rh2 * (1.0 - cos_un) * inv_a2
-            if s > 0.0:
-                total += areas[i] * math.sqrt(s)
+            total += areas[i] * _weight(mode, cos_un, rh2, inv_a2, norm_e, clear, depth[i],
+                                        offset)
     return total
 
 
 @numba.njit(cache=True)
 def _surface_step(nodes, dh, areas, centres, ccos, csin, start, members, nx, ny, nz,
-                  vx, vy, vz, wx, wy, wz, rh, a, fn, mode, k, dt):
-    """One surface: nodes, contact direction n, centre velocity v and ω in its own frame."""
-    cos_b = 1.0 - 0.5 * (a / rh) ** 2
+                  vx, vy, vz, wx, wy, wz, rh, a, fn, mode, k, dt, norm_e, clear, depth, offset):
+    """One surface: nodes, contact direction n, centre velocity v and ω in its own frame.
+
+    ``depth`` is this surface's current node depth and ``offset`` the other
+    surface's depth at the contact centre (foundation mode only).
+    """
+    # the patch: nodes with a positive overlap, cos(angle(u, n)) > c/|e| (foundation),
+    # or within the Hertz radius a
+    cos_b = (min(clear / norm_e, 1.0) if mode == PRESSURE_FOUNDATION
+             else 1.0 - 0.5 * (a / rh) ** 2)
     sin_b = math.sqrt(max(0.0, 1.0 - cos_b * cos_b))
     inv_a2 = 1.0 / (a * a)
     rh2 = rh * rh
     p0 = 3.0 * fn / (2.0 * math.pi * a * a)
     p_mean = p0 * 2.0 / 3.0
-    if mode == 0:
-        # Scale the ellipsoid so that the nodes carry exactly F_N: then the worn
+    if mode == 0 or mode == PRESSURE_FOUNDATION:
+        # Scale the pressure shape so that the nodes carry exactly F_N: then the worn
         # volume obeys V = k ∫F ds at any mesh resolution (p0 in the continuum).
         total = _patch_weight(nodes, areas, centres, ccos, csin, start, members, nx, ny, nz,
-                              cos_b, sin_b, inv_a2, rh2)
+                              cos_b, sin_b, inv_a2, rh2, mode, norm_e, clear, depth, offset)
         if total <= 0.0:
             return
         p0 = fn / total
@@ -84,12 +110,14 @@ def _surface_step(nodes, dh, areas, centres, ccos, csin, start, members, nx, ny,
             cos_un = ux * nx + uy * ny + uz * nz
             if cos_un <= cos_b:
                 continue
-            # chord² = 2 R² (1 − cos)
-            s = 1.0 - 2.0 * rh2 * (1.0 - cos_un) * inv_a2
-            if s <= 0.0:
+            if mode == 0 or mode == PRESSURE_FOUNDATION:
+                w = _weight(mode, cos_un, rh2, inv_a2, norm_e, clear, depth[i], offset)
+                if w <= 0.0:
+                    continue
+                p = p0 * w
+            elif 1.0 - 2.0 * rh2 * (1.0 - cos_un) * inv_a2 <= 0.0:
+                # chord² = 2 R² (1 − cos) beyond the Hertz radius
                 continue
-            if mode == 0:
-                p = p0 * math.sqrt(s)
             elif mode == 1:
                 p = p_mean
             else:
@@ -105,14 +133,31 @@ def _surface_step(nodes, dh, areas, centres, ccos, csin, start, members, nx, ny,
 
 
 @numba.njit(cache=True)
-def archard_step(y, P, scratch, wear, dt):
-    """Add one step's Archard depth to both surfaces (scratch holds the contact)."""
+def archard_step(y, P, scratch, wear, dt, ef):
+    """Add one step's Archard depth to both surfaces (scratch holds the contact).
+
+    ``ef`` is the elastic-foundation tuple (its cup node depth, index 2, and head
+    node depth, index 8, give the overlaps in foundation mode).
+    """
     r, om, nrm, sc = scratch[0], scratch[1], scratch[4], scratch[7]
     fn = sc[S_FN]
     if fn <= 0.0:
         return
     a = (3.0 * fn * P[P_RSTAR] / (4.0 * P[P_ESTAR])) ** (1.0 / 3.0)
     mode = int(P[P_PRESSURE_MODE])
+    norm_e = math.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2)
+    clear = P[P_CLEAR]
+    head_depth, cup_depth = wear[1], wear[9]
+    off_head = 0.0
+    off_cup = 0.0
+    if mode == PRESSURE_FOUNDATION:
+        head_depth, cup_depth = ef[8], ef[2]
+        # the other surface's depth at the contact centre (lookup grids ef[9], ef[10])
+        hx = r[0, 0] * nrm[0] + r[1, 0] * nrm[1] + r[2, 0] * nrm[2]
+        hy = r[0, 1] * nrm[0] + r[1, 1] * nrm[1] + r[2, 1] * nrm[2]
+        hz = r[0, 2] * nrm[0] + r[1, 2] * nrm[1] + r[2, 2] * nrm[2]
+        off_cup = depth_lookup(ef[10], hx, hy, hz)
+        off_head = depth_lookup(ef[9], nrm[0], nrm[1], nrm[2])
     k = P[P_WEAR_K]
     rh = P[P_RHEAD]
     # Head nodes are in the femur frame: express n, ė and ω there once (Rᵀ·).
@@ -124,10 +169,11 @@ def archard_step(y, P, scratch, wear, dt):
         h[3 * j + 1] = r[0, 1] * x + r[1, 1] * yy + r[2, 1] * z
         h[3 * j + 2] = r[0, 2] * x + r[1, 2] * yy + r[2, 2] * z
     _surface_step(wear[0], wear[1], wear[2], wear[3], wear[4], wear[5], wear[6], wear[7],
-                  h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8], rh, a, fn, mode, k, dt)
+                  h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8], rh, a, fn, mode, k, dt,
+                  norm_e, clear, head_depth, off_head)
     _surface_step(wear[8], wear[9], wear[10], wear[11], wear[12], wear[13], wear[14],
                   wear[15], nrm[0], nrm[1], nrm[2], y[3], y[4], y[5], om[0], om[1], om[2],
-                  rh, a, fn, mode, k, dt)
+                  rh, a, fn, mode, k, dt, norm_e, clear, cup_depth, off_cup)
 
 
 def build_cells(nodes: np.ndarray, centres: np.ndarray):
