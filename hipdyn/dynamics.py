@@ -231,13 +231,83 @@ def foundation_force(ex, ey, ez, norm_e, P, ef, offset, out):
 
 
 @numba.njit(cache=True)
-def contact(y, P, depth_cup, depth_head, mem, scratch, ef):
+def contact(y, P, depth_cup, depth_head, mem, scratch):
     """Normal and friction force on the head for state ``y`` (after prescribed_motion).
 
     Fills n, v_T, F_T and the scalars δ, δ̇, F_N, |v_T|, |e|, c_eff, µ in scratch.
-    Hertz: the contact normal is n = e/|e| (head centre away from cup centre).
-    Elastic foundation: n is the direction of the foundation's resultant and δ
-    the largest node overlap.  The contact force on the head is −F_N n + F_T.
+    Hertz: the contact normal is n = e/|e| (head centre away from cup centre); the
+    contact force on the head is −F_N n + F_T.  See :func:`contact_foundation`.
+    """
+    r, om, nrm, vt, ft, sc = scratch[0], scratch[1], scratch[4], scratch[5], scratch[6], scratch[7]
+    ex, ey, ez = y[0], y[1], y[2]
+    norm_e = math.sqrt(ex * ex + ey * ey + ez * ez)
+    sc[S_NORM_E] = norm_e
+    ft[0] = 0.0
+    ft[1] = 0.0
+    ft[2] = 0.0
+    vt[0] = 0.0
+    vt[1] = 0.0
+    vt[2] = 0.0
+    sc[S_FN] = 0.0
+    sc[S_SLIP] = 0.0
+    sc[S_MU] = 0.0
+    if norm_e < 1e-15:
+        nrm[0], nrm[1], nrm[2] = 0.0, 1.0, 0.0
+        sc[S_DELTA] = -P[P_CLEAR]
+        sc[S_DELTA_DOT] = 0.0
+        sc[S_CEFF] = P[P_CLEAR]
+        return
+    nx, ny, nz = ex / norm_e, ey / norm_e, ez / norm_e
+    nrm[0], nrm[1], nrm[2] = nx, ny, nz
+    c_eff = effective_clearance(P, depth_cup, depth_head, r, nx, ny, nz)
+    sc[S_CEFF] = c_eff
+    delta = norm_e - c_eff
+    vx, vy, vz = y[3], y[4], y[5]
+    delta_dot = vx * nx + vy * ny + vz * nz
+    sc[S_DELTA] = delta
+    sc[S_DELTA_DOT] = delta_dot
+    if delta <= 0.0:
+        return
+    # Within the event the impact velocity is remembered.  A state that penetrates
+    # before the observer has opened an event (an RK stage of the step that crosses
+    # δ = 0) is at its own impact: its normal speed |δ̇| is the impact velocity.
+    # (Flooring a rebounding stage's δ̇ < 0 instead would cancel the force and let
+    # the step pass the wall unseen by the error estimate.)
+    if mem[M_INCONTACT] > 0.5:
+        v_imp = max(mem[M_VIMPACT], P[P_VFLOOR])
+    else:
+        v_imp = max(abs(delta_dot), P[P_VFLOOR])
+    fn = normal_force(P[P_K], P[P_CHI], delta, delta_dot, v_imp)
+    sc[S_FN] = fn
+    # slip velocity of the head's contact point: v = ė + ω × (R_head n)
+    rh = P[P_RHEAD]
+    qx, qy, qz = rh * nx, rh * ny, rh * nz
+    sx = vx + om[1] * qz - om[2] * qy
+    sy = vy + om[2] * qx - om[0] * qz
+    sz = vz + om[0] * qy - om[1] * qx
+    vn = sx * nx + sy * ny + sz * nz
+    sx -= vn * nx
+    sy -= vn * ny
+    sz -= vn * nz
+    vt[0], vt[1], vt[2] = sx, sy, sz
+    slip = math.sqrt(sx * sx + sy * sy + sz * sz)
+    sc[S_SLIP] = slip
+    if slip > 0.0 and fn > 0.0:
+        mu = friction_coefficient(int(P[P_FRIC]), P[P_MUS], P[P_MUK], P[P_VS], P[P_PEXP],
+                                  P[P_VEPS], P[P_AV0], P[P_AV1], P[P_TV0], slip)
+        sc[S_MU] = mu
+        g = -mu * fn / slip
+        ft[0], ft[1], ft[2] = g * sx, g * sy, g * sz
+
+
+@numba.njit(cache=True)
+def contact_foundation(y, P, depth_cup, depth_head, mem, scratch, ef):
+    """:func:`contact` for the elastic foundation (``P[P_MODEL]`` set).
+
+    n is the direction of the foundation's resultant and δ the largest node
+    overlap.  It is a separate function, not a branch of :func:`contact`, on
+    purpose: the Hertz hot path must stay small enough for LLVM to inline (with
+    the branch inside it an RHS evaluation cost 2.0 instead of 0.9 µs).
     """
     r, om, nrm, vt, ft, sc = scratch[0], scratch[1], scratch[4], scratch[5], scratch[6], scratch[7]
     ex, ey, ez = y[0], y[1], y[2]
@@ -321,12 +391,56 @@ def contact(y, P, depth_cup, depth_head, mem, scratch, ef):
 
 
 @numba.njit(cache=True)
+def any_contact(y, P, depth_cup, depth_head, mem, scratch, ef):
+    """Hertz or elastic-foundation contact, as ``P[P_MODEL]`` says (see above)."""
+    if P[P_MODEL] > 0.5:
+        contact_foundation(y, P, depth_cup, depth_head, mem, scratch, ef)
+    else:
+        contact(y, P, depth_cup, depth_head, mem, scratch)
+
+
+@numba.njit(cache=True)
 def head_rhs(t, y, ctx, dydt):
-    """Reduced-path right-hand side ``dy/dt`` for ``y = [e, ė]``."""
+    """Reduced-path right-hand side ``dy/dt`` for ``y = [e, ė]``, Hertz contact."""
     P, coef, depth_cup, depth_head, mem = ctx[0], ctx[1], ctx[2], ctx[3], ctx[4]
     scratch = ctx[8]
     prescribed_motion(t, P, coef, scratch)
-    contact(y, P, depth_cup, depth_head, mem, scratch, ctx[9])
+    contact(y, P, depth_cup, depth_head, mem, scratch)
+    r, om, al, fhip, nrm, ft, sc = (scratch[0], scratch[1], scratch[2], scratch[3],
+                                    scratch[4], scratch[6], scratch[7])
+    m = P[P_MASS]
+    # centre-of-mass offset in the pelvis frame
+    cx = r[0, 0] * P[P_COM] + r[0, 1] * P[P_COM + 1] + r[0, 2] * P[P_COM + 2]
+    cy = r[1, 0] * P[P_COM] + r[1, 1] * P[P_COM + 1] + r[1, 2] * P[P_COM + 2]
+    cz = r[2, 0] * P[P_COM] + r[2, 1] * P[P_COM + 1] + r[2, 2] * P[P_COM + 2]
+    # ω × r_c, then ω × (ω × r_c) + α × r_c
+    wx, wy, wz = om[1] * cz - om[2] * cy, om[2] * cx - om[0] * cz, om[0] * cy - om[1] * cx
+    ix = al[1] * cz - al[2] * cy + om[1] * wz - om[2] * wy
+    iy = al[2] * cx - al[0] * cz + om[2] * wx - om[0] * wz
+    iz = al[0] * cy - al[1] * cx + om[0] * wy - om[1] * wx
+    fn = sc[S_FN]
+    inv_m = 1.0 / m
+    dydt[0] = y[3]
+    dydt[1] = y[4]
+    dydt[2] = y[5]
+    dydt[3] = (-fn * nrm[0] + ft[0] - fhip[0]) * inv_m + P[P_GRAV] - ix
+    dydt[4] = (-fn * nrm[1] + ft[1] - fhip[1]) * inv_m + P[P_GRAV + 1] - iy
+    dydt[5] = (-fn * nrm[2] + ft[2] - fhip[2]) * inv_m + P[P_GRAV + 2] - iz
+
+
+@numba.njit(cache=True)
+def head_rhs_foundation(t, y, ctx, dydt):
+    """:func:`head_rhs` with the elastic-foundation contact.
+
+    A separate RHS rather than a branch, and the acceleration lines written out in
+    both rather than shared through a helper: each of those made every Hertz
+    evaluation ~0.7 µs slower (0.9 → 1.7 µs; numba passes the work tuples by value
+    across a call that LLVM does not inline).
+    """
+    P, coef, depth_cup, depth_head, mem = ctx[0], ctx[1], ctx[2], ctx[3], ctx[4]
+    scratch = ctx[8]
+    prescribed_motion(t, P, coef, scratch)
+    contact_foundation(y, P, depth_cup, depth_head, mem, scratch, ctx[9])
     r, om, al, fhip, nrm, ft, sc = (scratch[0], scratch[1], scratch[2], scratch[3],
                                     scratch[4], scratch[6], scratch[7])
     m = P[P_MASS]
@@ -459,7 +573,7 @@ def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
         ctx[0], ctx[1], ctx[2], ctx[3], ctx[4], ctx[5], ctx[6], ctx[7], ctx[8])
     prescribed_motion(t_new, P, coef, scratch)
     ef = ctx[9]
-    contact(y_new, P, depth_cup, depth_head, mem, scratch, ef)
+    any_contact(y_new, P, depth_cup, depth_head, mem, scratch, ef)
     sc = scratch[7]
     delta = sc[S_DELTA]
     fn = sc[S_FN]
@@ -473,7 +587,7 @@ def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
             mem[M_INCONTACT] = 1.0
             acc[A_EVENTS] += 1.0
             # the force at the new state uses the new impact velocity
-            contact(y_new, P, depth_cup, depth_head, mem, scratch, ef)
+            any_contact(y_new, P, depth_cup, depth_head, mem, scratch, ef)
             fn = sc[S_FN]
     else:
         mem[M_INCONTACT] = 0.0

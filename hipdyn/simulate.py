@@ -22,7 +22,13 @@ import numpy as np
 
 from hipdyn import layout
 from hipdyn.contact.laws import FrictionLaw, HertzContact, damping_from_case
-from hipdyn.dynamics import contact, gait_channels, head_observer, head_rhs
+from hipdyn.dynamics import (
+    any_contact,
+    gait_channels,
+    head_observer,
+    head_rhs,
+    head_rhs_foundation,
+)
 from hipdyn.errors import NonPhysicalStateError
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.integrate import RKF45, STATUS_OBSERVER, check_status, integrate, integrate_compiled
@@ -260,8 +266,9 @@ class Simulation:
         ctx = self.context(rows)
         i = self.case.integrator
         start = time.perf_counter()
+        rhs = head_rhs_foundation if self.case.contact.model == "elastic-foundation" else head_rhs
         status, t, h = integrate_compiled(
-            head_rhs, head_observer, ctx, self.t, self.y, t_out, RKF45.a, RKF45.b,
+            rhs, head_observer, ctx, self.t, self.y, t_out, RKF45.a, RKF45.b,
             RKF45.error_weights, RKF45.c, RKF45.error_exponent, self.atol, i.rtol, self.h,
             i.max_step_s, 1e-14, i.max_steps_per_cycle, counters)
         wall = time.perf_counter() - start
@@ -360,7 +367,7 @@ class Simulation:
             scratch[1][:] = pin.getFrameVelocity(model.model, model.data, model.head_frame,
                                                  pin.LOCAL_WORLD_ALIGNED).angular
             y6[:3], y6[3:] = q[:3], v[:3]
-            contact(y6, P, grid_cup, grid_head, mem, scratch, self.ef)
+            any_contact(y6, P, grid_cup, grid_head, mem, scratch, self.ef)
             f_hip = r @ val[3:6] if P[layout.P_FFRAME] > 0.5 else val[3:6]
             fn = scratch[7][2]
             force = -fn * scratch[4] + scratch[6] - f_hip
