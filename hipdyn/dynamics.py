@@ -305,9 +305,11 @@ def contact_foundation(y, P, depth_cup, depth_head, mem, scratch, ef):
     """:func:`contact` for the elastic foundation (``P[P_MODEL]`` set).
 
     n is the direction of the foundation's resultant and δ the largest node
-    overlap.  It is a separate function, not a branch of :func:`contact`, on
-    purpose: the Hertz hot path must stay small enough for LLVM to inline (with
-    the branch inside it an RHS evaluation cost 2.0 instead of 0.9 µs).
+    overlap.  It is a separate function, not a branch of :func:`contact`, and it
+    repeats contact's opening and friction lines on purpose: the Hertz hot path
+    must stay one function small enough for LLVM to inline (with the branch, or
+    with those lines moved into shared helpers, a Hertz RHS evaluation cost
+    1.7–2.0 instead of 0.9–1.1 µs).
     """
     r, om, nrm, vt, ft, sc = scratch[0], scratch[1], scratch[4], scratch[5], scratch[6], scratch[7]
     ex, ey, ez = y[0], y[1], y[2]
@@ -333,21 +335,19 @@ def contact_foundation(y, P, depth_cup, depth_head, mem, scratch, ef):
     c_eff = effective_clearance(P, depth_cup, depth_head, r, nx, ny, nz)
     sc[S_CEFF] = c_eff
     delta = norm_e - c_eff
-    f_elastic = 0.0
-    if P[P_MODEL] > 0.5:
-        offset = 0.0
-        if P[P_WORN] > 0.5:
-            hx = r[0, 0] * nx + r[1, 0] * ny + r[2, 0] * nz
-            hy = r[0, 1] * nx + r[1, 1] * ny + r[2, 1] * nz
-            hz = r[0, 2] * nx + r[1, 2] * ny + r[2, 2] * nz
-            offset = depth_lookup(depth_head, hx, hy, hz)
-        fv = sc[26:29]
-        ov_max = foundation_force(ex, ey, ez, norm_e, P, ef, offset, fv)
-        f_elastic = math.sqrt(fv[0] ** 2 + fv[1] ** 2 + fv[2] ** 2)
-        if ov_max > 0.0 and f_elastic > 0.0:
-            delta = ov_max
-            nx, ny, nz = fv[0] / f_elastic, fv[1] / f_elastic, fv[2] / f_elastic
-            nrm[0], nrm[1], nrm[2] = nx, ny, nz
+    offset = 0.0
+    if P[P_WORN] > 0.5:
+        hx = r[0, 0] * nx + r[1, 0] * ny + r[2, 0] * nz
+        hy = r[0, 1] * nx + r[1, 1] * ny + r[2, 1] * nz
+        hz = r[0, 2] * nx + r[1, 2] * ny + r[2, 2] * nz
+        offset = depth_lookup(depth_head, hx, hy, hz)
+    fv = sc[26:29]
+    ov_max = foundation_force(ex, ey, ez, norm_e, P, ef, offset, fv)
+    f_elastic = math.sqrt(fv[0] ** 2 + fv[1] ** 2 + fv[2] ** 2)
+    if ov_max > 0.0 and f_elastic > 0.0:
+        delta = ov_max
+        nx, ny, nz = fv[0] / f_elastic, fv[1] / f_elastic, fv[2] / f_elastic
+        nrm[0], nrm[1], nrm[2] = nx, ny, nz
     vx, vy, vz = y[3], y[4], y[5]
     delta_dot = vx * nx + vy * ny + vz * nz
     sc[S_DELTA] = delta
@@ -363,11 +363,9 @@ def contact_foundation(y, P, depth_cup, depth_head, mem, scratch, ef):
         v_imp = max(mem[M_VIMPACT], P[P_VFLOOR])
     else:
         v_imp = max(abs(delta_dot), P[P_VFLOOR])
-    if P[P_MODEL] > 0.5:
-        fn = f_elastic * (1.0 + P[P_CHI] * delta_dot / v_imp)
-        fn = fn if fn > 0.0 else 0.0
-    else:
-        fn = normal_force(P[P_K], P[P_CHI], delta, delta_dot, v_imp)
+    # the hysteresis factor of the Hertz laws, applied to the foundation's resultant
+    fn = f_elastic * (1.0 + P[P_CHI] * delta_dot / v_imp)
+    fn = fn if fn > 0.0 else 0.0
     sc[S_FN] = fn
     # slip velocity of the head's contact point: v = ė + ω × (R_head n)
     rh = P[P_RHEAD]

@@ -147,6 +147,8 @@ def archard_step(y, P, scratch, wear, dt, ef):
     mode = int(P[P_PRESSURE_MODE])
     norm_e = math.sqrt(y[0] ** 2 + y[1] ** 2 + y[2] ** 2)
     clear = P[P_CLEAR]
+    # Node depths are read only in foundation mode; the other modes get arrays of the
+    # surfaces' own size (the increments) so that the unused read stays in bounds.
     head_depth, cup_depth = wear[1], wear[9]
     off_head = 0.0
     off_cup = 0.0
