@@ -92,6 +92,25 @@ def test_rim_wear_lands_on_the_edge_and_a_head_stripe(edge_cycle):
     assert 3 <= worn_head.sum() < 0.05 * len(head.depth_m)
 
 
+def test_a_force_jump_between_band_solves_is_solved_again():
+    """The relocation impact raises the rim force several-fold within a few rows: a row
+    whose force is far from the last band solve's is solved itself (its peak is the
+    solver's at its force), and rows within 10 % scale the peak as Hertz's, F^(1/3)."""
+    case = Case().replace(wear={"mesh_level": 5},
+                          material={"head_wear_law": "archard", "cup_wear_law": "archard"})
+    head, cup = surfaces_for(case)
+    rim, e, kin = _edge_kinematics(case, rows=6)
+    kin.force_N[:] = [400.0, 400.0, 2000.0, 2100.0, 2100.0, 400.0]
+    solved = SolvedWear(case, head, cup, solve_every=8)
+    peaks = solved.cycle(kin).series["rim_peak_pressure_Pa"]
+    ref = RimSolver(rim, case.geometry.head_radius_m, solved.estar)
+    p2000 = ref.solve(e, 2000.0).peak_pressure_Pa
+    assert peaks[2] == pytest.approx(p2000, rel=1e-3, abs=0)
+    assert peaks[3] == pytest.approx(p2000 * 1.05 ** (1 / 3), rel=1e-3, abs=0)
+    assert peaks[5] == pytest.approx(ref.solve(e, 400.0).peak_pressure_Pa, rel=1e-3, abs=0)
+    assert solved.rim_solves == 3
+
+
 def test_centred_state_stays_on_the_sphere():
     """A head at the clearance inside the bearing arc: no rim rows, no rim pressure."""
     case = Case().replace(wear={"mesh_level": 4})

@@ -56,6 +56,10 @@ CYCLE_TOLERANCE = 1e-3
 GRID_HALF_WIDTH_HERTZ = 1.6
 #: the grid grows by this factor whenever the contact reaches its border cells
 GRID_GROWTH = 1.3
+#: a rim row is re-solved once its force has moved by more than this fraction from the
+#: last band solve's: the relocation impact raises the rim force five-fold within a few
+#: output rows, and a field carried over that by scaling is far off
+RIM_RESOLVE_FORCE_CHANGE = 0.1
 
 _COL = {name: i for i, name in enumerate(TIMESERIES_COLUMNS)}
 
@@ -475,11 +479,16 @@ class SolvedWear:
                 continue
             if self.on_edge(kin.centre_m[j]):
                 # on the rim edge: the band solver, its pressure onto both surfaces' nodes
-                if rim is None or rim_loaded % self.solve_every == 0:
+                if (rim is None or rim_loaded % self.solve_every == 0
+                        or abs(f - rim.force_N) > RIM_RESOLVE_FORCE_CHANGE * rim.force_N):
                     rim = self.solve_rim(kin.centre_m[j], f, kin.rotation[j], grids)
                 rim_loaded += 1
                 rot = np.ascontiguousarray(kin.rotation[j])
-                band_p = rim.solution.pressure_Pa * (f / rim.force_N if rim.force_N > 0 else 1.0)
+                # between solves (forces within RIM_RESOLVE_FORCE_CHANGE) the band's
+                # peak scales as Hertz's, F^(1/3) (_deposit scales the nodes' footprint
+                # pressures to carry the row's force)
+                scale = (f / rim.force_N) ** (1.0 / 3.0) if rim.force_N > 0 else 1.0
+                band_p = rim.solution.pressure_Pa * scale
                 for surf, r, dh, sl, tn, sv, band in (
                         (cup, eye, dh_cup, sl_cup, tn_cup, sv_cup, band_cup),
                         (head, rot, dh_head, sl_head, tn_head, sv_head, band_head)):
@@ -493,8 +502,7 @@ class SolvedWear:
                     if band[0] < math.inf:
                         sv[idx[:cnt]] += Transition.field_load_fraction(band_p, *band) \
                             * (dh[idx[:cnt]] - work0)
-                # between solves the band's pressure scales with the row's force
-                rim_peak[j] = rim.peak_pressure_Pa * f / rim.force_N
+                rim_peak[j] = rim.peak_pressure_Pa * scale
                 peak_p[j] = rim_peak[j]
                 approach[j] = rim.solution.approach_m
                 if j == i_peak:
