@@ -105,7 +105,7 @@ def severe_fractions(case: Case, frame: pd.DataFrame) -> dict[str, float]:
     return out
 
 
-#: couples that carry the transition law's p_c and ratio (opt-in: ``wear_law = "transition"``)
+#: couples whose own law is the transition law (set explicitly: the table names the law)
 TRANSITION_COUPLES = ("coc-alumina", "coc-biolox-delta")
 
 

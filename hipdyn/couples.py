@@ -91,8 +91,8 @@ class Material:
     cup_poisson_ratio: float = 0.3
     head_density_kg_per_m3: float = 3950.0
     cup_density_kg_per_m3: float = 3950.0
-    head_wear_law: str = "archard"
-    cup_wear_law: str = "archard"
+    head_wear_law: str = "transition"
+    cup_wear_law: str = "transition"
     head_wear_factor_m2_per_N: float = 2e-18
     cup_wear_factor_m2_per_N: float = 2e-18
     head_wear_area_coefficient: float = 0.0
@@ -287,8 +287,8 @@ _DELTA_SEVERE_RATIO = KATO_SEVERE_FACTOR_M2_PER_N * DELTA_TO_ALUMINA_SEVERE \
 
 COUPLES: dict[str, Couple] = {
     "coc-alumina": Couple(
-        Material("coc-alumina", 375e9, 0.3, 375e9, 0.3, 3950.0, 3950.0, "archard",
-                 "archard", 0.2e-8 * MM3_PER_NM, 0.2e-8 * MM3_PER_NM),
+        Material("coc-alumina", 375e9, 0.3, 375e9, 0.3, 3950.0, 3950.0, "transition",
+                 "transition", 0.2e-8 * MM3_PER_NM, 0.2e-8 * MM3_PER_NM),
         "alumina head on alumina cup (founding case)",
         (_SEED, _UDDIN, _STEWART01, _HANDBOOK, _KATO02, _HAMILTON83, _BIOLOX,
          _STEWART01_SEVERE, _LIU_FISHER),
@@ -301,8 +301,8 @@ COUPLES: dict[str, Couple] = {
                 "severe factor ratio 500": "derived: Kato's 1e-6 over the seed's 2e-9 "
                                            "mm3/(N m); Stewart 2001 (verified) 26x by volume"}),
     "coc-biolox-delta": Couple(
-        Material("coc-biolox-delta", 358e9, 0.26, 358e9, 0.26, 4370.0, 4370.0, "archard",
-                 "archard", calibrated_factor(0.025), calibrated_factor(0.025),
+        Material("coc-biolox-delta", 358e9, 0.26, 358e9, 0.26, 4370.0, 4370.0, "transition",
+                 "transition", calibrated_factor(0.025), calibrated_factor(0.025),
                  head_critical_pressure_Pa=DELTA_CRITICAL_PRESSURE_PA,
                  cup_critical_pressure_Pa=DELTA_CRITICAL_PRESSURE_PA,
                  head_severe_factor_ratio=_DELTA_SEVERE_RATIO,

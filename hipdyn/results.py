@@ -559,11 +559,17 @@ def write_gait_csv(gait, path: Path) -> Path:
 
 
 def write_checkpoint(out: Path, st, head_depth_m: np.ndarray, cup_depth_m: np.ndarray,
-                     case_toml: str) -> None:
-    """``checkpoint.npz``: the run state after an update, and the case it belongs to."""
+                     case_toml: str, head_rim_depth_m: np.ndarray | None = None,
+                     cup_rim_depth_m: np.ndarray | None = None) -> None:
+    """``checkpoint.npz``: the run state after an update, and the case it belongs to
+    (the rim-edge parts of the depths, ``WornSurface.rim_depth_m``, with them)."""
     arrays = {
         "update": np.array(st.update), "mc_done": np.array(st.mc_done),
         "head_depth_m": head_depth_m, "cup_depth_m": cup_depth_m,
+        "head_rim_depth_m": (np.zeros_like(head_depth_m) if head_rim_depth_m is None
+                             else head_rim_depth_m),
+        "cup_rim_depth_m": (np.zeros_like(cup_depth_m) if cup_rim_depth_m is None
+                            else cup_rim_depth_m),
         "history_json": np.array(json.dumps(st.history)),
         "totals_json": np.array(json.dumps(st.totals)),
         "case_toml": np.array(case_toml),
@@ -588,7 +594,8 @@ def read_checkpoint(path: Path, n_head: int, n_cup: int) -> dict:
     keys = ("update", "mc_done", "head_depth_m", "cup_depth_m", "history_json", "totals_json")
     z = npz_arrays(path, "checkpoint", keys)
     with open_npz(path, "checkpoint") as f:
-        extra = {k: f[k] for k in ("first_rows", "case_toml", "last_rows") if k in f.files}
+        extra = {k: f[k] for k in ("first_rows", "case_toml", "last_rows", "head_rim_depth_m",
+                                   "cup_rim_depth_m") if k in f.files}
     try:
         out = {"update": int(z["update"]), "mc_done": float(z["mc_done"]),
                "history": json.loads(str(z["history_json"])),
@@ -596,6 +603,11 @@ def read_checkpoint(path: Path, n_head: int, n_cup: int) -> dict:
                "first_rows": extra.get("first_rows"), "last_rows": extra.get("last_rows"),
                "head_depth_m": np.asarray(z["head_depth_m"], dtype=float).copy(),
                "cup_depth_m": np.asarray(z["cup_depth_m"], dtype=float).copy(),
+               # older checkpoints have no rim parts: nothing worn on the rim
+               "head_rim_depth_m": np.asarray(extra.get(
+                   "head_rim_depth_m", np.zeros(np.shape(z["head_depth_m"]))), dtype=float).copy(),
+               "cup_rim_depth_m": np.asarray(extra.get(
+                   "cup_rim_depth_m", np.zeros(np.shape(z["cup_depth_m"]))), dtype=float).copy(),
                "case_toml": str(extra.get("case_toml", ""))}
     except (TypeError, ValueError) as exc:
         raise ResultsError(f"{path}: the checkpoint is damaged ({exc}); start the run again "

@@ -232,7 +232,8 @@ class CaseRunner:
         if self.case.wear.enabled and st.mc_done > 0 and st.update % stride == 0:
             for surf in (self.head, self.cup):
                 write_wear_field(self.out, surf, st.mc_done, update=st.update)
-        write_checkpoint(self.out, st, self.head.depth_m, self.cup.depth_m, self.case.to_toml())
+        write_checkpoint(self.out, st, self.head.depth_m, self.cup.depth_m, self.case.to_toml(),
+                         self.head.rim_depth_m, self.cup.rim_depth_m)
         self._set_running(st)
         self._report(st)
 
@@ -250,6 +251,8 @@ class CaseRunner:
                                f"{self.n_updates}; it does not belong to this case")
         self.head.depth_m = z["head_depth_m"]
         self.cup.depth_m = z["cup_depth_m"]
+        self.head.rim_depth_m = z["head_rim_depth_m"]
+        self.cup.rim_depth_m = z["cup_rim_depth_m"]
         return st
 
     def _set_running(self, st: RunState) -> None:
@@ -407,8 +410,9 @@ class CaseRunner:
                     d_mc = min(w.update_interval_Mc, w.horizon_Mc - st.mc_done) if w.enabled \
                         else 0
                 if w.enabled:
-                    self.head.add_depth(inc_head * d_mc * CYCLES_PER_MC)
-                    self.cup.add_depth(inc_cup * d_mc * CYCLES_PER_MC)
+                    share = self._solved.rim_share if solved else (None, None)
+                    self.head.add_depth(inc_head * d_mc * CYCLES_PER_MC, share[0])
+                    self.cup.add_depth(inc_cup * d_mc * CYCLES_PER_MC, share[1])
                 st.mc_done += d_mc
                 st.update = u + 1
                 more = w.enabled and st.mc_done < w.horizon_Mc - 1e-9

@@ -27,12 +27,14 @@ import numba
 import numpy as np
 
 from hipdyn import layout
+from hipdyn.contact.kernel import effective_clearance
 from hipdyn.contact.laws import (
     NORMAL_CONTACT,
     FrictionLaw,
     HertzContact,
     damping_from_case,
     foundation_modulus,
+    rim_blend_width_rad,
 )
 from hipdyn.contact.rim import CupRim
 from hipdyn.contact.rim_solver import rim_law as solved_rim_law
@@ -175,27 +177,6 @@ def write_rim_params(case: Case, p: np.ndarray) -> None:
     write_microseparation(case.microseparation, case.gait.period_s, float(p["mass_kg"][0]), p)
 
 
-#: the load at which the sphere-to-edge blend band is sized [N] (the ISO 14242-1 peak)
-RIM_BLEND_LOAD_N = 3000.0
-
-
-def rim_blend_width_rad(case: Case) -> float:
-    """α [rad]: the band inside the bearing cone over which the contact passes to the edge.
-
-    A conformal patch whose centre is within its own half-angle ``a/R_h`` of the
-    rim overhangs the edge: its support passes from the sphere's law to the
-    edge's.  The kernel blends the two elastic forces with a smoothstep over
-    ``θ_b − α ≤ θ ≤ θ_b`` (so the force is continuous where the law changes,
-    which an adaptive integrator needs when a loaded head sits at the rim); α is
-    the unworn Hertz patch half-angle at :data:`RIM_BLEND_LOAD_N`, within 1–20°
-    (a polyethylene liner under Hertz would give ~50°, far past the range where
-    Hertz holds: its patch is no guide to the overhang).
-    """
-    hertz = HertzContact.from_case(case)
-    a = float(hertz.contact_radius(RIM_BLEND_LOAD_N))
-    return min(max(a / case.geometry.head_radius_m, math.radians(1.0)), math.radians(20.0))
-
-
 def gait_table(gait: GaitCycle) -> GaitTable:
     """The gait's spline table and timing for the compiled kinematics."""
     coef, dt = gait.spline_table()
@@ -301,8 +282,16 @@ class Simulation:
         y = np.zeros(6)
         norm = float(np.linalg.norm(f0))
         if norm > 0:
-            reach = self.case.geometry.radial_clearance_m - self.case.contact.initial_gap_m
-            y[:3] = -f0 / norm * reach
+            u = -f0 / norm
+            clear = self.case.geometry.radial_clearance_m
+            if self.params["worn"]:
+                # the worn wall: from the unworn clearance a worn cup's head would fall
+                # tens of µm onto it, an impact the run never has (and, at long horizons,
+                # through it)
+                r = np.ascontiguousarray(self.gait.rotation(0.0).as_matrix()[0])
+                clear = effective_clearance(clear, True, self.depths.cup_m, self.depths.head_m,
+                                            r, u[0], u[1], u[2])
+            y[:3] = u * (clear - self.case.contact.initial_gap_m)
         return y
 
     def context(self, rows: np.ndarray) -> HeadContext:

@@ -27,7 +27,7 @@ from hipdyn.wear.solved import CycleKinematics, SolvedWear, _deposit
 from hipdyn.wear.surface import surfaces_for
 
 LAW = WEAR_LAWS["transition"]
-#: the law is opt-in: the ceramic couples carry its p_c and ratio, their laws stay Archard
+#: the ceramic couples' own law (explicit, so the tests do not hang on the default)
 TRANSITION = {"head_wear_law": "transition", "cup_wear_law": "transition"}
 
 
@@ -241,8 +241,8 @@ def test_couple_critical_pressures_from_the_edge_tension():
                                                                1e-6 * 0.16 / 1.84)):
         m = COUPLES[name].material
         for side in ("head", "cup"):
-            # opt-in (docs/couples.md): the couple carries p_c and r, its law stays Archard
-            assert getattr(m, f"{side}_wear_law") == "archard"
+            # the ceramic couples wear by the transition law (docs/couples.md)
+            assert getattr(m, f"{side}_wear_law") == "transition"
             assert getattr(m, f"{side}_critical_pressure_Pa") == pytest.approx(p_c, rel=1e-3,
                                                                                abs=0)
             k_sev = m.factor(side) * getattr(m, f"{side}_severe_factor_ratio") * 1e9

@@ -81,12 +81,82 @@ class CupRim:
         return (q[None, :] - self.edge_radius_m * (np.sin(beta)[:, None] * w[None, :]
                                                    + np.cos(beta)[:, None] * self.axis[None, :]))
 
+    @property
+    def face_height_m(self) -> float:
+        """z_f: the flat face's height along the axis, ``z_t − r_e`` (the plane ⟂ a)."""
+        return self.tube_height_m - self.edge_radius_m
+
+    def rounded(self, edge_radius_m: float) -> CupRim:
+        """The same sphere and face joined by a larger rounding radius r′ ≥ r_e.
+
+        The rounding stays tangent to the sphere and to the face plane: its tube
+        centre is at ``z_f + r′`` along the axis and ``R_c + r′`` from the centre,
+        so the bearing arc ends earlier (θ_b′ < θ_b).  What wear of the edge leaves
+        when it rounds the rim off (:func:`round_off`).
+        """
+        r = float(edge_radius_m)
+        z_t = self.face_height_m + r
+        rho_t = math.sqrt(max((self.cup_radius_m + r) ** 2 - z_t * z_t, 0.0))
+        return CupRim(self.axis, self.cup_radius_m, math.atan2(rho_t, z_t), r)
+
+    def meridian(self, theta_start_rad: float, rho_end_m: float, n: int = 400) -> np.ndarray:
+        """(k, 2) points (ρ, z) [m] of the profile from polar angle θ_s on the sphere
+        through the edge to radius ρ_end on the face (ρ_end ≥ the face's start)."""
+        tb, re = self.half_angle_rad, self.edge_radius_m
+        th = np.linspace(theta_start_rad, tb, n)
+        sphere = self.cup_radius_m * np.column_stack([np.sin(th), np.cos(th)])
+        beta = np.linspace(tb, 0.0, n)
+        edge = np.column_stack([self.tube_radius_m - re * np.sin(beta),
+                                self.tube_height_m - re * np.cos(beta)])
+        face = np.array([[max(rho_end_m, edge[-1, 0]), self.face_height_m]])
+        return np.vstack([sphere, edge[1:], face])
+
     def as_tuple(self) -> tuple:
         """Arguments for :func:`rim_contact`, after the head centre and head radius."""
         a = self.axis
         return (float(a[0]), float(a[1]), float(a[2]), self.cup_radius_m,
                 math.cos(self.half_angle_rad), math.sin(self.half_angle_rad),
                 self.edge_radius_m)
+
+
+def rounding_area_m2(rim: CupRim, rounded: CupRim) -> float:
+    """Meridional area [m²] between a rim's profile and a rounder one of the same sphere
+    and face (the material the larger radius removes, per unit length of rim)."""
+    theta_s = min(rim.half_angle_rad, rounded.half_angle_rad) - 1e-3
+    rho_end = max(rim.tube_radius_m, rounded.tube_radius_m) + 1e-6
+    old = rim.meridian(theta_s, rho_end)
+    new = rounded.meridian(theta_s, rho_end)
+    ring = np.vstack([old, new[::-1]])
+    # about the ring's first point: the coordinates (~R_c) dwarf the area (~r_e²)
+    x, y = ring[:, 0] - ring[0, 0], ring[:, 1] - ring[0, 1]
+    return 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+
+
+#: the largest rounding radius the edge's wear may reach, in edge radii (a liner worn past
+#: it has lost its rim: the bearing arc would end more than ~25° earlier)
+MAX_ROUNDING_FACTOR = 8.0
+
+
+def round_off(rim: CupRim, area_m2: float) -> CupRim:
+    """The rim rounded until it has lost ``area_m2`` of meridional section [m²].
+
+    Edge wear concentrated at the rim (microseparation's relocation) removes the
+    edge's material along the path the head takes across it; hipdyn represents
+    that worn edge by the larger rounding radius r′ whose profile lies ``area_m2``
+    inside the original (:func:`rounding_area_m2`), capped at
+    ``MAX_ROUNDING_FACTOR`` r_e.
+    """
+    if area_m2 <= 0.0:
+        return rim
+    r0 = rim.edge_radius_m
+    r_max = MAX_ROUNDING_FACTOR * r0
+    if rounding_area_m2(rim, rim.rounded(r_max)) <= area_m2:
+        return rim.rounded(r_max)
+    from scipy.optimize import brentq
+
+    r = brentq(lambda x: rounding_area_m2(rim, rim.rounded(x)) - area_m2, r0, r_max,
+               xtol=1e-9 * r0)
+    return rim.rounded(r)
 
 
 @numba.njit(cache=True)

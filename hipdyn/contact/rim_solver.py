@@ -298,6 +298,14 @@ class RimSolution:
 
 
     @property
+    def worn_length_m(self) -> float:
+        """The band's effective length along the rim, ``∫q dx / max q`` [m] (q the line
+        load): π a/2 for an elliptic band of half-length a."""
+        q = self.solution.pressure_Pa.sum(axis=1)
+        peak = float(q.max(initial=0.0))
+        return float(q.sum() * self.band.dx_m / peak) if peak > 0.0 else 0.0
+
+    @property
     def line_load_N_per_m(self) -> float:
         """Largest load per unit length along the rim, ``max_x Σ_y p dy`` [N/m]."""
         return float((self.solution.pressure_Pa.sum(axis=1) * self.band.dy_m).max(initial=0.0))

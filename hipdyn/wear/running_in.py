@@ -78,6 +78,7 @@ class SolvedWearRun:
             self.updater.schedule._last_rate = float(last.get("linear_rate_cup_um_per_Mc", 0.0))
             self.solver.half_width = float(last.get("contact_grid_half_width_mm",
                                                     self.solver.half_width * 1e3)) * 1e-3
+            self.solver.rim_worn_length_m = float(last.get("rim_worn_length_mm", 0.0)) * 1e-3
 
     def needs_dynamics(self, mc_done: float) -> bool:
         """True when the next update must re-run the dynamics (first, or geometry moved on)."""
@@ -124,6 +125,7 @@ class SolvedWearRun:
         Also sets :attr:`plan`, the next ΔN.
         """
         dh_head = dh_cup = None
+        rim_head = rim_cup = 0.0
         slide = 0.0
         for kin in self.kinematics:
             # each update starts cold: a resumed run repeats an uninterrupted one exactly
@@ -132,10 +134,20 @@ class SolvedWearRun:
             cw = self.solver.cycle(kin)
             dh_head = cw.head_dh_m if dh_head is None else dh_head + cw.head_dh_m
             dh_cup = cw.cup_dh_m if dh_cup is None else dh_cup + cw.cup_dh_m
+            rim_head = rim_head + cw.head_dh_m * cw.head_rim_share
+            rim_cup = rim_cup + cw.cup_dh_m * cw.cup_rim_share
             slide = max(slide, cw.stats["max_node_sliding_m"])
         n = len(self.kinematics)
         self.cycle_wear = cw
         inc_head, inc_cup = self.updater.filtered(dh_head / n, dh_cup / n)
+        # each node's share of its depth worn on rim rows (WornSurface.rim_depth_m): the
+        # rim part passes the same (linear, volume-keeping) filter, which spreads it to
+        # neighbours the rows themselves never touched
+        rim_inc = self.updater.filtered(np.zeros_like(dh_head) + rim_head / n,
+                                       np.zeros_like(dh_cup) + rim_cup / n)
+        self.rim_share = tuple(
+            np.divide(r, inc, out=np.zeros_like(inc), where=inc > 0.0).clip(0.0, 1.0)
+            for r, inc in zip(rim_inc, (inc_head, inc_cup), strict=True))
         self.plan = self.updater.plan(mc_done, slide, float(inc_cup.max(initial=0.0)) * 1e12)
         if not self.case.wear.adaptive_interval:
             if self.plan.reason:
@@ -156,6 +168,9 @@ class SolvedWearRun:
             "archard_volume_rate_mm3_per_Mc": k * work * 1e15,
             "solved_peak_pressure_MPa": cw.stats["peak_pressure_Pa"] * 1e-6,
             "rim_peak_pressure_MPa": cw.stats["rim_peak_pressure_Pa"] * 1e-6,
+            # the worn rim: its rounding radius and the length along it the wear spreads over
+            "rim_edge_radius_mm": cw.stats["rim_edge_radius_m"] * 1e3,
+            "rim_worn_length_mm": self.solver.rim_worn_length_m * 1e3,
             "contact_radius_at_peak_load_mm": cw.stats["contact_radius_at_peak_m"] * 1e3,
             "elastic_approach_at_peak_load_um": cw.stats["approach_at_peak_m"] * 1e6,
             "contact_grid_half_width_mm": self.solver.half_width * 1e3,

@@ -38,7 +38,7 @@ from scipy.spatial.transform import Rotation
 
 from hipdyn.contact.gap import ContactGrid, closing_rate, gap_minimum, gap_on_grid
 from hipdyn.contact.halfspace import FoundationSolver, HalfSpaceSolver
-from hipdyn.contact.rim import ON_EDGE, CupRim, rim_contact
+from hipdyn.contact.rim import ON_EDGE, CupRim, rim_contact, round_off
 from hipdyn.contact.rim_solver import RimSolution, RimSolver, band_node_pressure
 from hipdyn.gait.cycle import EULER_SEQUENCE, GaitCycle
 from hipdyn.layout import TIMESERIES_COLUMNS
@@ -259,6 +259,7 @@ class CycleWear:
     head_cross_shear, cup_cross_shear : (n,) cross-shear ratio CS of each node's track
     stats : dict (peak pressure, contact radius at peak force, solver figures)
     series : dict of per-row arrays (force_N, peak_pressure_Pa, contact_radius_m, approach_m)
+    head_rim_share, cup_rim_share : (n,) each node's fraction of its depth worn on rim rows
     """
 
     head_dh_m: np.ndarray
@@ -269,6 +270,8 @@ class CycleWear:
     cup_cross_shear: np.ndarray = None
     stats: dict = field(default_factory=dict)
     series: dict = field(default_factory=dict)
+    head_rim_share: np.ndarray = None
+    cup_rim_share: np.ndarray = None
 
 
 class SolvedWear:
@@ -295,6 +298,13 @@ class SolvedWear:
         self._rim_solver = None
         self._rim_cache: dict = {}
         self.rim_solves = 0
+        #: the worn length along the rim [m] (set by each cycle with rim rows)
+        self.rim_worn_length_m = 0.0
+        # a head centre within the kernel's sphere-to-edge blend band (α of the rim) loads
+        # the edge with the overhang of its patch: its wear is the rim's too
+        from hipdyn.contact.laws import rim_blend_width_rad
+
+        self._blend_cos = math.cos(self.rim.half_angle_rad - rim_blend_width_rad(case))
         self.cells = int(cells)
         self.solve_every = max(1, int(solve_every))
         hertz = HertzContact.from_case(case)
@@ -398,24 +408,41 @@ class SolvedWear:
                              *self._rim_args)[0]
         return status == ON_EDGE
 
+    def worn_rim(self) -> CupRim:
+        """The rim as the contact sees it: rounded off by the cup's rim-row wear.
+
+        The cup's volume worn on the rim edge, over the worn length along the rim
+        (the last cycle's band: ``∫q dx / max q`` of its line load q), is the
+        meridional section the edge has lost; :func:`hipdyn.contact.rim.round_off`
+        turns it into the rounding radius whose profile lies that far inside.
+        """
+        volume = self.cup.rim_volume_m3
+        if volume <= 0.0 or self.rim_worn_length_m <= 0.0:
+            return self.rim
+        area = volume / self.rim_worn_length_m
+        key = ("rounded", round(area * 1e18))
+        if key not in self._rim_cache:
+            self._rim_cache = {k: v for k, v in self._rim_cache.items()
+                               if not (isinstance(k, tuple) and k[0] == "rounded")}
+            self._rim_cache[key] = round_off(self.rim, area)
+        return self._rim_cache[key]
+
     def solve_rim(self, centre_m, force_N: float, rotation=None, grids=None) -> RimSolution:
         """The rim band's pressure for a head centre e on the edge (the band solver).
 
         Its ``peak_pressure_Pa`` is the state's rim peak pressure (the summary's
-        ``rim_peak_pressure_MPa`` is the largest over the cycle).  Once a surface
-        has worn, the band's gap reads both surfaces' depths (``grids`` = the cup's
-        and the head's lookup grids, ``rotation`` the femur's R).
+        ``rim_peak_pressure_MPa`` is the largest over the cycle).  The band lies on
+        the worn rim (:meth:`worn_rim`) and reads no node depths: the nodes the
+        rim rows wear carry that wear as ``rim_depth_m``, which the contact reads
+        as the edge's rounding instead (``rotation`` and ``grids`` are accepted for
+        the callers' symmetry with :meth:`solve`).
         """
-        if self._rim_solver is None:
-            self._rim_solver = RimSolver(self.rim, self.case.geometry.head_radius_m,
+        rim = self.worn_rim()
+        if self._rim_solver is None or self._rim_solver.rim is not rim:
+            self._rim_solver = RimSolver(rim, self.case.geometry.head_radius_m,
                                          self.estar, self.kef)
         start = time.perf_counter()
-        worn = None
-        if rotation is not None and (np.any(self.cup.depth_m) or np.any(self.head.depth_m)):
-            if grids is None:
-                grids = (self.cup.derived()["grid"], self.head.derived()["grid"])
-            worn = (grids[0], grids[1], rotation)
-        res = self._rim_solver.solve(centre_m, force_N, tol=self.tol, worn=worn)
+        res = self._rim_solver.solve(centre_m, force_N, tol=self.tol)
         self.solve_seconds += time.perf_counter() - start
         self.rim_solves += 1
         return res
@@ -453,6 +480,11 @@ class SolvedWear:
         # the transition law's severe work Σ s(p) p |v| dt (zero for the other laws)
         mat = self.case.material
         sv_head, sv_cup = np.zeros(nh), np.zeros(nc)
+        # the rim rows' share of both (each node's rim_depth_m grows by it)
+        rw_head, rw_cup = np.zeros(nh), np.zeros(nc)
+        rs_head, rs_cup = np.zeros(nh), np.zeros(nc)
+        rl_head, rl_cup = np.zeros(nh), np.zeros(nc)
+        rim_force, rim_length = 0.0, 0.0
         band_head = WEAR_LAWS[mat.head_wear_law].severity_band(mat, "head")
         band_cup = WEAR_LAWS[mat.cup_wear_law].severity_band(mat, "cup")
         idx = np.empty(max(nh, nc), dtype=np.int64)
@@ -489,19 +521,28 @@ class SolvedWear:
                 # pressures to carry the row's force)
                 scale = (f / rim.force_N) ** (1.0 / 3.0) if rim.force_N > 0 else 1.0
                 band_p = rim.solution.pressure_Pa * scale
-                for surf, r, dh, sl, tn, sv, band in (
-                        (cup, eye, dh_cup, sl_cup, tn_cup, sv_cup, band_cup),
-                        (head, rot, dh_head, sl_head, tn_head, sv_head, band_head)):
+                if f > rim_force:
+                    rim_force, rim_length = f, rim.worn_length_m
+                for surf, r, dh, sl, tn, sv, band, rw, rs, rl in (
+                        (cup, eye, dh_cup, sl_cup, tn_cup, sv_cup, band_cup, rw_cup, rs_cup,
+                         rl_cup),
+                        (head, rot, dh_head, sl_head, tn_head, sv_head, band_head, rw_head,
+                         rs_head, rl_head)):
                     cnt = self._rim_nodes(rim, surf, r, idx, val, cosn)
-                    work0 = dh[idx[:cnt]].copy()
+                    nodes = idx[:cnt]
+                    work0, slide0 = dh[nodes].copy(), sl[nodes].copy()
                     _deposit(surf.directions, r, surf.areas_m2, idx, val, cosn, cnt, f,
                              kin.velocity_m_per_s[j], kin.omega_rad_per_s[j],
                              g.head_radius_m, float(kin.dt_s[j]), dh, sl, tn)
+                    work = dh[nodes] - work0
+                    rw[nodes] += work
+                    rl[nodes] += sl[nodes] - slide0
                     # the band is narrower than a node, whose footprint-averaged pressure
                     # would hide its peak: the severe share is the resolved band's
                     if band[0] < math.inf:
-                        sv[idx[:cnt]] += Transition.field_load_fraction(band_p, *band) \
-                            * (dh[idx[:cnt]] - work0)
+                        severe = Transition.field_load_fraction(band_p, *band) * work
+                        sv[nodes] += severe
+                        rs[nodes] += severe
                 rim_peak[j] = rim.peak_pressure_Pa * scale
                 peak_p[j] = rim_peak[j]
                 approach[j] = rim.solution.approach_m
@@ -529,25 +570,49 @@ class SolvedWear:
             ve = kin.velocity_m_per_s[j]
             om = kin.omega_rad_per_s[j]
             dt = float(kin.dt_s[j])
-            for surf, r, dh, sl, tn, sv, band in (
-                    (cup, eye, dh_cup, sl_cup, tn_cup, sv_cup, band_cup),
-                    (head, rot, dh_head, sl_head, tn_head, sv_head, band_head)):
+            centre = kin.centre_m[j]
+            near_rim = float(centre @ self.rim.axis) < self._blend_cos * float(
+                np.linalg.norm(centre))
+            for surf, r, dh, sl, tn, sv, band, rw, rs, rl in (
+                    (cup, eye, dh_cup, sl_cup, tn_cup, sv_cup, band_cup, rw_cup, rs_cup,
+                     rl_cup),
+                    (head, rot, dh_head, sl_head, tn_head, sv_head, band_head, rw_head,
+                     rs_head, rl_head)):
                 is_head = surf is head
                 cnt = _node_pressure(surf.directions, cand[surf.name], r, e, grid.normal,
                                      grid.t1, grid.t2, p,
                                      grid.dx_m, half, g.cup_radius_m, g.head_radius_m,
                                      is_head, cos_min, idx, val, cosn)
+                if near_rim:
+                    nodes = idx[:cnt]
+                    work0, slide0, sev0 = dh[nodes].copy(), sl[nodes].copy(), sv[nodes].copy()
                 pm = _deposit(surf.directions, r, surf.areas_m2, idx, val, cosn, cnt, f, ve, om,
                               g.head_radius_m, dt, dh, sl, tn, band[0], band[1], sv)
+                if near_rim:
+                    rw[nodes] += dh[nodes] - work0
+                    rl[nodes] += sl[nodes] - slide0
+                    rs[nodes] += sv[nodes] - sev0
                 if not is_head:
                     peak_p[j] = pm
         # each surface's law turns work, sliding and cross-shear into depth
         cs_head, cs_cup = cross_shear_ratio(tn_head), cross_shear_ratio(tn_cup)
         severe_fraction = {s.name: float(s.areas_m2 @ sv / (s.areas_m2 @ w)) if w.any() else 0.0
                            for s, sv, w in ((head, sv_head, dh_head), (cup, sv_cup, dh_cup))}
-        dh_head = WEAR_LAWS[mat.head_wear_law].depth(mat, "head", dh_head, sl_head, cs_head,
-                                                     sv_head)
-        dh_cup = WEAR_LAWS[mat.cup_wear_law].depth(mat, "cup", dh_cup, sl_cup, cs_cup, sv_cup)
+        rim_share = {}
+        for side, work, sl, cs, sv, rw, rs, rl in (
+                ("head", dh_head, sl_head, cs_head, sv_head, rw_head, rs_head, rl_head),
+                ("cup", dh_cup, sl_cup, cs_cup, sv_cup, rw_cup, rs_cup, rl_cup)):
+            law = WEAR_LAWS[getattr(mat, f"{side}_wear_law")]
+            total = law.depth(mat, side, work, sl, cs, sv)
+            on_rim = law.depth(mat, side, rw, rl, cs, rs)
+            rim_share[side] = np.divide(on_rim, total, out=np.zeros_like(total),
+                                        where=total > 0.0).clip(0.0, 1.0)
+            if side == "head":
+                dh_head = total
+            else:
+                dh_cup = total
+        if rim_length > 0.0:
+            self.rim_worn_length_m = rim_length
         n_solves = self.solves - solves0
         stats = {
             "solves": n_solves,
@@ -567,6 +632,9 @@ class SolvedWear:
             # the severe regime (transition law; 0 for the other laws)
             "head_severe_work_fraction": severe_fraction[head.name],
             "cup_severe_work_fraction": severe_fraction[cup.name],
+            # the rim as worn (the edge's rounding radius) and the worn length along it
+            "rim_edge_radius_m": self.worn_rim().edge_radius_m,
+            "rim_worn_length_m": self.rim_worn_length_m,
         }
         loaded_cup = sl_cup > 0
         stats["cup_cross_shear_mean"] = float(np.average(
@@ -575,4 +643,5 @@ class SolvedWear:
         return CycleWear(dh_head, dh_cup, sl_head, sl_cup, cs_head, cs_cup, stats,
                          {"force_N": kin.force_N, "peak_pressure_Pa": peak_p,
                           "contact_radius_m": radius, "approach_m": approach,
-                          "rim_peak_pressure_Pa": rim_peak})
+                          "rim_peak_pressure_Pa": rim_peak},
+                         rim_share["head"], rim_share["cup"])

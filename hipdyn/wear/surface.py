@@ -46,6 +46,13 @@ class WornSurface:
         The nodes' unworn distances from the centre when they differ from
         ``radius_m``: the cup's rim-edge nodes (:func:`cup_surface`) sit on the
         torus rounding the rim, at ``|p| > R_c``.  None: all at ``radius_m``.
+    rim_depth_m : (n,)
+        The part of ``depth_m`` worn while the head bore on the rim edge (the
+        solved pressure's rim rows).  It counts in the wear (volumes, maps), but
+        the contact reads ``contact_depth_m`` = depth less it: the rim's wear
+        enters the contact as the edge's rounding instead
+        (:func:`hipdyn.contact.rim.round_off`), because the nodes are coarser than
+        the rim band and a node-scale groove fed back there wears unstably.
     """
 
     name: str
@@ -56,12 +63,15 @@ class WornSurface:
     areas_m2: np.ndarray
     depth_m: np.ndarray = field(default=None)
     radii_m: np.ndarray | None = None
+    rim_depth_m: np.ndarray = field(default=None)
     _cache: dict = field(default_factory=dict, repr=False)
     _cells: dict = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         if self.depth_m is None:
             self.depth_m = np.zeros(len(self.directions))
+        if self.rim_depth_m is None:
+            self.rim_depth_m = np.zeros(len(self.directions))
 
     # -- wear figures ------------------------------------------------------------------
 
@@ -91,14 +101,30 @@ class WornSurface:
         sign = -1.0 if self.name == "head" else 1.0
         return self.directions * (self.node_radii_m + sign * self.depth_m)[:, None]
 
-    def add_depth(self, increment_m: np.ndarray) -> None:
-        """Add a depth increment (e.g. one cycle's wear times ΔN)."""
+    @property
+    def contact_depth_m(self) -> np.ndarray:
+        """(n,) the depth the contact reads: ``depth_m`` less the rim edge's wear."""
+        if not np.any(self.rim_depth_m):
+            return self.depth_m
+        return np.maximum(self.depth_m - self.rim_depth_m, 0.0)
+
+    @property
+    def rim_volume_m3(self) -> float:
+        """The volume worn on the rim edge ``Σ h_rim dA`` [m³]."""
+        return float(np.dot(self.rim_depth_m, self.areas_m2))
+
+    def add_depth(self, increment_m: np.ndarray, rim_share=None) -> None:
+        """Add a depth increment (e.g. one cycle's wear times ΔN); ``rim_share`` (n,) is
+        each node's fraction of it worn on the rim edge."""
         self.depth_m = self.depth_m + increment_m
+        if rim_share is not None:
+            self.rim_depth_m = self.rim_depth_m + increment_m * rim_share
 
     # -- derived data, one call -----------------------------------------------------------
 
     def _key(self) -> str:
-        return hashlib.blake2b(self.depth_m.tobytes(), digest_size=16).hexdigest()
+        return hashlib.blake2b(self.depth_m.tobytes() + self.rim_depth_m.tobytes(),
+                               digest_size=16).hexdigest()
 
     def derived(self) -> dict:
         """Lookup grid, worn vertices and coal model for the current depth.
@@ -132,7 +158,8 @@ class WornSurface:
         n_lat = round(180.0 / LOOKUP_RESOLUTION_DEG)
         n_lon = 2 * n_lat
         grid = np.zeros((n_lat + 1, n_lon + 1))
-        worn = self.depth_m > 0
+        depth = self.contact_depth_m
+        worn = depth > 0
         if not np.any(worn):
             return grid
         # Only the grid window around the worn nodes needs values; elsewhere h = 0.
@@ -157,7 +184,7 @@ class WornSurface:
         # inverse-distance weights of the 3 nearest nodes: smooth and local
         dist, idx = cKDTree(self.directions).query(pts.reshape(-1, 3), k=3)
         w = 1.0 / np.maximum(dist, 1e-9) ** 2
-        vals = np.sum(w * self.depth_m[idx], axis=1) / np.sum(w, axis=1)
+        vals = np.sum(w * depth[idx], axis=1) / np.sum(w, axis=1)
         # beyond a cup's rim the nearest node is far away: no wear there
         vals[dist[:, 0] > 2.0 * spacing] = 0.0
         grid[i0:i1 + 1, j0:j1 + 1] = vals.reshape(la.shape)
