@@ -128,27 +128,33 @@ def test_centred_state_stays_on_the_sphere():
     assert wear.stats["peak_pressure_Pa"] > 0
 
 
-def test_worn_surfaces_enter_the_band_gap():
-    """Uniform wear on both surfaces only shifts the band's gap (same pressure); wear on one
-    side of the head's contact (along the rim) moves the band's load to the other side."""
+def test_band_reads_the_rounded_rim_not_the_nodes():
+    """The band's gap is the rim's profile (rounded by its wear), not the nodes' depths: a
+    node-scale groove fed back under the severe factor wears unstably (docs/couples.md,
+    "Severe wear on the rim").  Depth on one side of the head's contact leaves the band's
+    load centred and its peak unchanged; the same volume booked as rim wear rounds the
+    edge and lowers the peak."""
     case = Case().replace(wear={"mesh_level": 5})
     head, cup = surfaces_for(case)
     rim, e, _ = _edge_kinematics(case)
     solved = SolvedWear(case, head, cup)
     fresh = solved.solve_rim(e, 1000.0, np.eye(3))
-    head.depth_m = np.full(len(head.depth_m), 1e-6)
-    cup.depth_m = np.full(len(cup.depth_m), 0.5e-6)
-    uniform = solved.solve_rim(e, 1000.0, np.eye(3))
-    assert uniform.peak_pressure_Pa == pytest.approx(fresh.peak_pressure_Pa, rel=2e-3, abs=0)
     along = np.cross(rim.axis, fresh.band.w)
-    cup.depth_m[:] = 0.0
     head.depth_m = np.where(head.directions @ along > 0.0, 2e-6, 0.0)
+    cup.depth_m = np.where(cup.directions @ along > 0.0, 2e-6, 0.0)
     one_side = solved.solve_rim(e, 1000.0, np.eye(3))
+    # (the same gap: only the warm start differs, within the solver tolerance)
+    assert one_side.peak_pressure_Pa == pytest.approx(fresh.peak_pressure_Pa, rel=1e-3, abs=0)
     x = one_side.band.x_m()
     load = one_side.solution.pressure_Pa.sum(axis=1)
-    assert np.sum(x * load) / np.sum(load) < -0.1 * one_side.band.half_length_m
-    load0 = fresh.solution.pressure_Pa.sum(axis=1)
-    assert abs(np.sum(fresh.band.x_m() * load0) / np.sum(load0)) < 0.02 * fresh.band.half_length_m
+    assert abs(np.sum(x * load) / np.sum(load)) < 0.02 * one_side.band.half_length_m
+    solved.rim_worn_length_m = 5e-3
+    edge = cup.unworn_vertices_m() @ rim.axis > 0.0
+    cup.rim_depth_m = np.where(edge, cup.depth_m, 0.0)
+    assert cup.rim_volume_m3 > 0
+    rounded = solved.solve_rim(e, 1000.0, np.eye(3))
+    assert rounded.band.rim.edge_radius_m > rim.edge_radius_m
+    assert rounded.peak_pressure_Pa < fresh.peak_pressure_Pa
 
 
 def test_head_further_out_wears_the_torus_nodes():
