@@ -1,6 +1,6 @@
 """The worn rim: the edge's wear enters the contact as a larger rounding radius.
 
-Rim rows (and rows in the sphere-to-edge blend band) wear both surfaces' nodes, but a
+Rim rows (the head centre on the edge) wear both surfaces' nodes, but a
 node-scale groove fed back into the band's gap wears unstably under the severe factor;
 hipdyn keeps that wear as ``WornSurface.rim_depth_m`` (in the volumes and maps, not in the
 contact's lookups) and rounds the edge off by the volume it removed.

@@ -138,11 +138,11 @@ def test_band_reads_the_rounded_rim_not_the_nodes():
     head, cup = surfaces_for(case)
     rim, e, _ = _edge_kinematics(case)
     solved = SolvedWear(case, head, cup)
-    fresh = solved.solve_rim(e, 1000.0, np.eye(3))
+    fresh = solved.solve_rim(e, 1000.0)
     along = np.cross(rim.axis, fresh.band.w)
     head.depth_m = np.where(head.directions @ along > 0.0, 2e-6, 0.0)
     cup.depth_m = np.where(cup.directions @ along > 0.0, 2e-6, 0.0)
-    one_side = solved.solve_rim(e, 1000.0, np.eye(3))
+    one_side = solved.solve_rim(e, 1000.0)
     # (the same gap: only the warm start differs, within the solver tolerance)
     assert one_side.peak_pressure_Pa == pytest.approx(fresh.peak_pressure_Pa, rel=1e-3, abs=0)
     x = one_side.band.x_m()
@@ -152,7 +152,7 @@ def test_band_reads_the_rounded_rim_not_the_nodes():
     edge = cup.unworn_vertices_m() @ rim.axis > 0.0
     cup.rim_depth_m = np.where(edge, cup.depth_m, 0.0)
     assert cup.rim_volume_m3 > 0
-    rounded = solved.solve_rim(e, 1000.0, np.eye(3))
+    rounded = solved.solve_rim(e, 1000.0)
     assert rounded.band.rim.edge_radius_m > rim.edge_radius_m
     assert rounded.peak_pressure_Pa < fresh.peak_pressure_Pa
 

@@ -44,7 +44,6 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipkm1
 
-from hipdyn.contact.gap import gap_at_directions
 from hipdyn.contact.halfspace import ContactSolution, FoundationSolver, HalfSpaceSolver
 from hipdyn.contact.rim import (
     BEYOND_EDGE,
@@ -455,19 +454,15 @@ class RimSolver:
         return half_len, RIM_WINDOW_HERTZ * h.b_m
 
     def solve(self, centre_m: np.ndarray, force_N: float, window=None,
-              tol: float = RIM_TOLERANCE, grow: bool = True, worn=None) -> RimSolution:
+              tol: float = RIM_TOLERANCE, grow: bool = True) -> RimSolution:
         """Pressure carrying ``force_N`` for a head whose centre is at e (or on its line).
 
         The head is moved along its contact normal until the rigid gap just closes
         (so e may be the dynamics' penetrating centre); the band is centred on the
         contact's edge angle.  ``window`` = (half_length, half_width) [m] fixes the
         grid (no growth); otherwise it starts from Hertz's ellipse and grows
-        while the contact reaches a border.  ``worn`` = (cup lookup grid, head
-        lookup grid, femur rotation R): the gap adds both surfaces' depths read by
-        direction (:func:`hipdyn.contact.gap.gap_at_directions`, which on the band
-        is the profile's exact gap) and the approach is measured from the worn
-        surfaces' touching.  The lookup grids' 0.5° resolution is coarser than the
-        band's width (0.1–0.25°): the depths are those of the nodes, smoothed.
+        while the contact reaches a border.  The edge is the rim's own profile: a worn
+        rim is passed as its rounded self (:func:`hipdyn.contact.rim.round_off`).
         """
         rim = self.rim
         e = np.asarray(centre_m, dtype=float)
@@ -483,15 +478,7 @@ class RimSolver:
             band = RimBand(rim, w, centre_s, half_len, half_wid, self.nx, self.ny)
             # exact touching: the gap is ≥ 0 and vanishes at the contact point (not
             # necessarily a cell centre), so the approach is measured from touching
-            if worn is None:
-                gap = np.maximum(band.gap(touching, self.head_radius), 0.0)
-            else:
-                pts = band.points().reshape(-1, 3)
-                u = np.ascontiguousarray(pts / np.linalg.norm(pts, axis=1, keepdims=True))
-                gap = gap_at_directions(u, touching, np.ascontiguousarray(worn[2], dtype=float),
-                                        worn[0], worn[1], rim.cup_radius_m, self.head_radius,
-                                        True, rim).reshape(band.nx, band.ny)
-                gap -= gap.min()
+            gap = np.maximum(band.gap(touching, self.head_radius), 0.0)
             solver = self._solver(band.dx_m, band.dy_m)
             if self.kef > 0.0:
                 sol = solver.solve(gap, force_N, weights=band.load_weights(touching))

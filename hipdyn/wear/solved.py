@@ -300,11 +300,6 @@ class SolvedWear:
         self.rim_solves = 0
         #: the worn length along the rim [m] (set by each cycle with rim rows)
         self.rim_worn_length_m = 0.0
-        # a head centre within the kernel's sphere-to-edge blend band (α of the rim) loads
-        # the edge with the overhang of its patch: its wear is the rim's too
-        from hipdyn.contact.laws import rim_blend_width_rad
-
-        self._blend_cos = math.cos(self.rim.half_angle_rad - rim_blend_width_rad(case))
         self.cells = int(cells)
         self.solve_every = max(1, int(solve_every))
         hertz = HertzContact.from_case(case)
@@ -427,15 +422,14 @@ class SolvedWear:
             self._rim_cache[key] = round_off(self.rim, area)
         return self._rim_cache[key]
 
-    def solve_rim(self, centre_m, force_N: float, rotation=None, grids=None) -> RimSolution:
+    def solve_rim(self, centre_m, force_N: float) -> RimSolution:
         """The rim band's pressure for a head centre e on the edge (the band solver).
 
         Its ``peak_pressure_Pa`` is the state's rim peak pressure (the summary's
         ``rim_peak_pressure_MPa`` is the largest over the cycle).  The band lies on
         the worn rim (:meth:`worn_rim`) and reads no node depths: the nodes the
         rim rows wear carry that wear as ``rim_depth_m``, which the contact reads
-        as the edge's rounding instead (``rotation`` and ``grids`` are accepted for
-        the callers' symmetry with :meth:`solve`).
+        as the edge's rounding instead.
         """
         rim = self.worn_rim()
         if self._rim_solver is None or self._rim_solver.rim is not rim:
@@ -513,7 +507,7 @@ class SolvedWear:
                 # on the rim edge: the band solver, its pressure onto both surfaces' nodes
                 if (rim is None or rim_loaded % self.solve_every == 0
                         or abs(f - rim.force_N) > RIM_RESOLVE_FORCE_CHANGE * rim.force_N):
-                    rim = self.solve_rim(kin.centre_m[j], f, kin.rotation[j], grids)
+                    rim = self.solve_rim(kin.centre_m[j], f)
                 rim_loaded += 1
                 rot = np.ascontiguousarray(kin.rotation[j])
                 # between solves (forces within RIM_RESOLVE_FORCE_CHANGE) the band's
@@ -570,28 +564,16 @@ class SolvedWear:
             ve = kin.velocity_m_per_s[j]
             om = kin.omega_rad_per_s[j]
             dt = float(kin.dt_s[j])
-            centre = kin.centre_m[j]
-            near_rim = float(centre @ self.rim.axis) < self._blend_cos * float(
-                np.linalg.norm(centre))
-            for surf, r, dh, sl, tn, sv, band, rw, rs, rl in (
-                    (cup, eye, dh_cup, sl_cup, tn_cup, sv_cup, band_cup, rw_cup, rs_cup,
-                     rl_cup),
-                    (head, rot, dh_head, sl_head, tn_head, sv_head, band_head, rw_head,
-                     rs_head, rl_head)):
+            for surf, r, dh, sl, tn, sv, band in (
+                    (cup, eye, dh_cup, sl_cup, tn_cup, sv_cup, band_cup),
+                    (head, rot, dh_head, sl_head, tn_head, sv_head, band_head)):
                 is_head = surf is head
                 cnt = _node_pressure(surf.directions, cand[surf.name], r, e, grid.normal,
                                      grid.t1, grid.t2, p,
                                      grid.dx_m, half, g.cup_radius_m, g.head_radius_m,
                                      is_head, cos_min, idx, val, cosn)
-                if near_rim:
-                    nodes = idx[:cnt]
-                    work0, slide0, sev0 = dh[nodes].copy(), sl[nodes].copy(), sv[nodes].copy()
                 pm = _deposit(surf.directions, r, surf.areas_m2, idx, val, cosn, cnt, f, ve, om,
                               g.head_radius_m, dt, dh, sl, tn, band[0], band[1], sv)
-                if near_rim:
-                    rw[nodes] += dh[nodes] - work0
-                    rl[nodes] += sl[nodes] - slide0
-                    rs[nodes] += sv[nodes] - sev0
                 if not is_head:
                     peak_p[j] = pm
         # each surface's law turns work, sliding and cross-shear into depth
