@@ -559,17 +559,14 @@ def write_gait_csv(gait, path: Path) -> Path:
 
 
 def write_checkpoint(out: Path, st, head_depth_m: np.ndarray, cup_depth_m: np.ndarray,
-                     case_toml: str, head_rim_depth_m: np.ndarray | None = None,
-                     cup_rim_depth_m: np.ndarray | None = None) -> None:
+                     case_toml: str, head_rim_depth_m: np.ndarray,
+                     cup_rim_depth_m: np.ndarray) -> None:
     """``checkpoint.npz``: the run state after an update, and the case it belongs to
     (the rim-edge parts of the depths, ``WornSurface.rim_depth_m``, with them)."""
     arrays = {
         "update": np.array(st.update), "mc_done": np.array(st.mc_done),
         "head_depth_m": head_depth_m, "cup_depth_m": cup_depth_m,
-        "head_rim_depth_m": (np.zeros_like(head_depth_m) if head_rim_depth_m is None
-                             else head_rim_depth_m),
-        "cup_rim_depth_m": (np.zeros_like(cup_depth_m) if cup_rim_depth_m is None
-                            else cup_rim_depth_m),
+        "head_rim_depth_m": head_rim_depth_m, "cup_rim_depth_m": cup_rim_depth_m,
         "history_json": np.array(json.dumps(st.history)),
         "totals_json": np.array(json.dumps(st.totals)),
         "case_toml": np.array(case_toml),

@@ -34,7 +34,6 @@ from hipdyn.contact.laws import (
     HertzContact,
     damping_from_case,
     foundation_modulus,
-    rim_blend_width_rad,
 )
 from hipdyn.contact.rim import CupRim
 from hipdyn.contact.rim_solver import rim_law as solved_rim_law
@@ -175,6 +174,27 @@ def write_rim_params(case: Case, p: np.ndarray) -> None:
     p["rim_pressure_Pa_per_N_cbrt"] = 3.0 / (2.0 * math.pi * across * along)
     p["rim_band_radius_m_per_N_cbrt"] = math.sqrt(across * along)
     write_microseparation(case.microseparation, case.gait.period_s, float(p["mass_kg"][0]), p)
+
+
+#: the load at which the sphere-to-edge blend band is sized [N] (the ISO 14242-1 peak)
+RIM_BLEND_LOAD_N = 3000.0
+
+
+def rim_blend_width_rad(case: Case) -> float:
+    """α [rad]: the band inside the bearing cone over which the contact passes to the edge.
+
+    A conformal patch whose centre is within its own half-angle ``a/R_h`` of the
+    rim overhangs the edge: its support passes from the sphere's law to the
+    edge's.  The kernel blends the two elastic forces with a smoothstep over
+    ``θ_b − α ≤ θ ≤ θ_b`` (so the force is continuous where the law changes,
+    which an adaptive integrator needs when a loaded head sits at the rim); α is
+    the unworn Hertz patch half-angle at :data:`RIM_BLEND_LOAD_N`, within 1–20°
+    (a polyethylene liner under Hertz would give ~50°, far past the range where
+    Hertz holds: its patch is no guide to the overhang).
+    """
+    hertz = HertzContact.from_case(case)
+    a = float(hertz.contact_radius(RIM_BLEND_LOAD_N))
+    return min(max(a / case.geometry.head_radius_m, math.radians(1.0)), math.radians(20.0))
 
 
 def gait_table(gait: GaitCycle) -> GaitTable:

@@ -365,8 +365,9 @@ def test_force_is_continuous_from_the_sphere_to_the_edge(iso_gait):
     the cone, a factor ~4 for the founding couple; inside the band the force lies
     between the two laws, and at its start it is the sphere's exactly.
     """
-    from hipdyn.contact.laws import HertzContact, rim_blend_width_rad
+    from hipdyn.contact.laws import HertzContact
     from hipdyn.contact.rim_solver import rim_law
+    from hipdyn.simulate import rim_blend_width_rad
 
     case = Case().replace(friction={"law": "none"})
     sim = Simulation(case, iso_gait, _warm=True)

@@ -527,24 +527,3 @@ foundation_modulus = ElasticFoundationModel.modulus
 
 #: the normal-contact registry: CASE.toml ``contact.model`` -> model
 NORMAL_CONTACT = {cls.name: cls for cls in (HertzModel, ElasticFoundationModel)}
-
-
-#: the load at which the sphere-to-edge blend band is sized [N] (the ISO 14242-1 peak)
-RIM_BLEND_LOAD_N = 3000.0
-
-
-def rim_blend_width_rad(case) -> float:
-    """α [rad]: the band inside the bearing cone over which the contact passes to the edge.
-
-    A conformal patch whose centre is within its own half-angle ``a/R_h`` of the
-    rim overhangs the edge: its support passes from the sphere's law to the
-    edge's.  The kernel blends the two elastic forces with a smoothstep over
-    ``θ_b − α ≤ θ ≤ θ_b`` (so the force is continuous where the law changes,
-    which an adaptive integrator needs when a loaded head sits at the rim); α is
-    the unworn Hertz patch half-angle at :data:`RIM_BLEND_LOAD_N`, within 1–20°
-    (a polyethylene liner under Hertz would give ~50°, far past the range where
-    Hertz holds: its patch is no guide to the overhang).
-    """
-    hertz = HertzContact.from_case(case)
-    a = float(hertz.contact_radius(RIM_BLEND_LOAD_N))
-    return min(max(a / case.geometry.head_radius_m, math.radians(1.0)), math.radians(20.0))

@@ -125,7 +125,7 @@ class SolvedWearRun:
         Also sets :attr:`plan`, the next ΔN.
         """
         dh_head = dh_cup = None
-        rim_head = rim_cup = 0.0
+        rim_head = rim_cup = 0.0       # arrays after the first (there is always one) cycle
         slide = 0.0
         for kin in self.kinematics:
             # each update starts cold: a resumed run repeats an uninterrupted one exactly
@@ -143,8 +143,7 @@ class SolvedWearRun:
         # each node's share of its depth worn on rim rows (WornSurface.rim_depth_m): the
         # rim part passes the same (linear, volume-keeping) filter, which spreads it to
         # neighbours the rows themselves never touched
-        rim_inc = self.updater.filtered(np.zeros_like(dh_head) + rim_head / n,
-                                       np.zeros_like(dh_cup) + rim_cup / n)
+        rim_inc = self.updater.filtered(rim_head / n, rim_cup / n)
         self.rim_share = tuple(
             np.divide(r, inc, out=np.zeros_like(inc), where=inc > 0.0).clip(0.0, 1.0)
             for r, inc in zip(rim_inc, (inc_head, inc_cup), strict=True))

@@ -300,6 +300,7 @@ class SolvedWear:
         self.rim_solves = 0
         #: the worn length along the rim [m] (set by each cycle with rim rows)
         self.rim_worn_length_m = 0.0
+        self._rounded = (0, self.rim)        # (section key, the rim rounded by it)
         self.cells = int(cells)
         self.solve_every = max(1, int(solve_every))
         hertz = HertzContact.from_case(case)
@@ -415,12 +416,10 @@ class SolvedWear:
         if volume <= 0.0 or self.rim_worn_length_m <= 0.0:
             return self.rim
         area = volume / self.rim_worn_length_m
-        key = ("rounded", round(area * 1e18))
-        if key not in self._rim_cache:
-            self._rim_cache = {k: v for k, v in self._rim_cache.items()
-                               if not (isinstance(k, tuple) and k[0] == "rounded")}
-            self._rim_cache[key] = round_off(self.rim, area)
-        return self._rim_cache[key]
+        key = round(area * 1e18)
+        if key != self._rounded[0]:
+            self._rounded = (key, round_off(self.rim, area))
+        return self._rounded[1]
 
     def solve_rim(self, centre_m, force_N: float) -> RimSolution:
         """The rim band's pressure for a head centre e on the edge (the band solver).
@@ -580,19 +579,16 @@ class SolvedWear:
         cs_head, cs_cup = cross_shear_ratio(tn_head), cross_shear_ratio(tn_cup)
         severe_fraction = {s.name: float(s.areas_m2 @ sv / (s.areas_m2 @ w)) if w.any() else 0.0
                            for s, sv, w in ((head, sv_head, dh_head), (cup, sv_cup, dh_cup))}
-        rim_share = {}
+        depth, rim_share = {}, {}
         for side, work, sl, cs, sv, rw, rs, rl in (
                 ("head", dh_head, sl_head, cs_head, sv_head, rw_head, rs_head, rl_head),
                 ("cup", dh_cup, sl_cup, cs_cup, sv_cup, rw_cup, rs_cup, rl_cup)):
             law = WEAR_LAWS[getattr(mat, f"{side}_wear_law")]
-            total = law.depth(mat, side, work, sl, cs, sv)
+            depth[side] = law.depth(mat, side, work, sl, cs, sv)
             on_rim = law.depth(mat, side, rw, rl, cs, rs)
-            rim_share[side] = np.divide(on_rim, total, out=np.zeros_like(total),
-                                        where=total > 0.0).clip(0.0, 1.0)
-            if side == "head":
-                dh_head = total
-            else:
-                dh_cup = total
+            rim_share[side] = np.divide(on_rim, depth[side], out=np.zeros_like(on_rim),
+                                        where=depth[side] > 0.0).clip(0.0, 1.0)
+        dh_head, dh_cup = depth["head"], depth["cup"]
         if rim_length > 0.0:
             self.rim_worn_length_m = rim_length
         n_solves = self.solves - solves0
