@@ -2,8 +2,10 @@
 
 Readers never see a half-written file, and a run killed at any moment leaves
 either the previous version or the new one.  Temporary files are named
-``.<name>.<random>.tmp<suffix>`` (the suffix is kept so that writers which
-infer a format from it, such as matplotlib, still work).  A writer unlinks its
+``.<name>.<random>.hipdyn-tmp<suffix>`` (the suffix is kept so that writers which
+infer a format from it, such as matplotlib, still work; the ``hipdyn-tmp`` mark
+is what lets the clean-up tell hipdyn's own leftovers from a user's ``*.tmp``
+files, which it never touches).  A writer unlinks its
 temporary on any failure; a temporary left by a killed process is removed by
 :func:`remove_stale_temporaries`, which the result-directory writer calls once
 it holds the directory's lock.
@@ -18,6 +20,9 @@ import tempfile
 from pathlib import Path
 
 from hipdyn.errors import HipdynError, ResultsError
+
+#: the mark in every temporary's name (never in a name a user would choose by accident)
+TEMPORARY_MARK = "hipdyn-tmp"
 
 
 @contextlib.contextmanager
@@ -35,7 +40,7 @@ def atomic_target(path: str | os.PathLike, error: type[HipdynError] = ResultsErr
     folder = target.parent if str(target.parent) else Path(".")
     try:
         fd, name = tempfile.mkstemp(dir=folder, prefix=f".{target.name}.",
-                                    suffix=f".tmp{target.suffix}")
+                                    suffix=f".{TEMPORARY_MARK}{target.suffix}")
         os.close(fd)
     except OSError as exc:
         raise error(f"{target}: cannot write there ({exc.strerror or exc}); check that the "
@@ -57,8 +62,8 @@ def atomic_target(path: str | os.PathLike, error: type[HipdynError] = ResultsErr
         raise
 
 
-#: names :func:`atomic_target` gives its temporaries (``.NAME.RANDOM.tmpSUFFIX``)
-TEMPORARY_NAME = re.compile(r"^\..+\.[A-Za-z0-9_]+\.tmp(\.[^.]*)?$")
+#: names :func:`atomic_target` gives its temporaries (``.NAME.RANDOM.hipdyn-tmpSUFFIX``)
+TEMPORARY_NAME = re.compile(r"^\..+\.[A-Za-z0-9_]+\.hipdyn-tmp(\.[^.]*)?$")
 
 
 def remove_stale_temporaries(folder: str | os.PathLike) -> list[Path]:

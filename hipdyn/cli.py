@@ -173,8 +173,9 @@ def _check_resume_options(args) -> None:
 def cmd_run(args) -> int:
     from hipdyn.errors import ResultsError
     from hipdyn.params import load_case
-    from hipdyn.results import check_out_path
-    from hipdyn.runner import load_saved_gait, run_case
+    from hipdyn.resultdir import check_out_path
+    from hipdyn.results import load_saved_gait
+    from hipdyn.runner import run_case
 
     if args.resume is not None:
         _check_resume_options(args)
@@ -206,20 +207,25 @@ def _is_protocol(path: str) -> bool:
     return is_protocol(read_toml(path)[1])
 
 
+#: the run options a protocol takes (the rest set case or gait keys, which its file holds)
+_PROTOCOL_OPTIONS = ("verbose", "command", "case", "out", "force", "quiet", "func")
+
+
 def _run_protocol(args) -> int:
     """``hipdyn run PROTOCOL.toml``: every activity on shared surfaces, wear per year."""
     from hipdyn.errors import CaseError
     from hipdyn.protocol import load_protocol, print_summary, run_protocol
-    from hipdyn.results import check_out_path
+    from hipdyn.resultdir import check_out_path
 
-    given = [f"--{k.replace('_', '-')}" for k in ("gait", "angles", "forces", "window", "grf",
-                                                 "stride", "couple", "friction", "mc")
-             if getattr(args, k, None) is not None]
+    # every option that would set a case or gait key: the protocol file sets them all
+    given = [f"--{k.replace('_', '-')}" for k, v in vars(args).items()
+             if k not in _PROTOCOL_OPTIONS and v not in (None, False)]
     if given:
         raise CaseError(f"{args.case}: an activity protocol takes its gaits and case from the "
                         f"file; drop {', '.join(given)} (or edit the file)")
     out = check_out_path(args.out if args.out is not None else DEFAULT_OUT)
-    summary = run_protocol(load_protocol(args.case), out, progress=_progress(args) == "bar")
+    summary = run_protocol(load_protocol(args.case), out, progress=_progress(args) == "bar",
+                           force=args.force)
     if not args.quiet:
         print_summary(summary, out)
     return 0

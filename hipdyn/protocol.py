@@ -48,6 +48,7 @@ import numpy as np
 from hipdyn.errors import CaseError, HipdynError
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.params import Case, GaitInput, case_from_dict, read_toml
+from hipdyn.results import STATE_COMPLETE, STATE_RUNNING, SUMMARY_FILE, wear_field_file
 from hipdyn.units import CYCLES_PER_MC, M3_TO_MM3, M_TO_UM
 
 log = logging.getLogger("hipdyn")
@@ -261,8 +262,14 @@ def _folder(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("_") or "activity"
 
 
-def run_protocol(proto: Protocol, out_dir: str | Path, *, progress: bool = False) -> dict:
+def run_protocol(proto: Protocol, out_dir: str | Path, *, progress: bool = False,
+                 force: bool = False) -> dict:
     """Run every activity on shared surfaces for ``proto.years``; return the summary.
+
+    ``out_dir`` follows the rules of a result directory (:mod:`hipdyn.resultdir`): locked
+    while the protocol runs, refused when it holds a run unless ``force``, ``status.json``
+    running until the protocol's summary is written; each activity's folder is a run
+    directory of its own.
 
     Returns
     -------
@@ -273,14 +280,29 @@ def run_protocol(proto: Protocol, out_dir: str | Path, *, progress: bool = False
         ``linear_wear_cup_um_per_year``, ``linear_wear_head_um_per_year``,
         ``volumetric_wear_total_mm3_per_Mc`` (per million cycles of all activities).
     """
-    from hipdyn.results import write_json_atomic, write_npz_atomic
-    from hipdyn.runner import CaseRunner, surfaces_for
+    from hipdyn.resultdir import ResultDir
 
     if not proto.case.wear.enabled:
         raise CaseError("protocol: wear.enabled = false; a protocol predicts wear per year")
     gaits = _gaits(proto)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    folder = ResultDir(out_dir).open_new(force=force)
+    try:
+        folder.set_state(STATE_RUNNING, update=0, updates=proto.updates, protocol=True)
+        summary = _run_activities(proto, gaits, folder, progress, force)
+    except BaseException as exc:
+        folder.mark_failed(str(exc) if isinstance(exc, HipdynError)
+                           else f"{type(exc).__name__}: {exc}")
+        raise
+    finally:
+        folder.release()
+    return summary
+
+
+def _run_activities(proto: Protocol, gaits: list, folder, progress: bool, force: bool) -> dict:
+    from hipdyn.runner import CaseRunner
+    from hipdyn.wear.surface import surfaces_for
+
+    out = folder.path
     head, cup = surfaces_for(proto.case)
     step_years = proto.years / proto.updates
     gained = {a.name: np.zeros(2) for a in proto.activities}    # head, cup volume [m³]
@@ -292,11 +314,12 @@ def run_protocol(proto: Protocol, out_dir: str | Path, *, progress: bool = False
                                       wear={"horizon_Mc": mc, "update_interval_Mc": mc})
             # the activity folders are the protocol's own: each update replaces the last
             runner = CaseRunner(case, gait, out / _folder(a.name), progress=progress,
-                                force=u > 0, surfaces=(head, cup))
+                                force=u > 0 or force, surfaces=(head, cup))
             before = np.array([head.volume_m3, cup.volume_m3])
             runs[a.name] = runner.run()
             gained[a.name] += np.array([head.volume_m3, cup.volume_m3]) - before
             log.info("protocol update %d/%d: %s, %.4g Mc", u + 1, proto.updates, a.name, mc)
+        folder.set_state(STATE_RUNNING, update=u + 1, updates=proto.updates, protocol=True)
     total_volume = head.volume_m3 + cup.volume_m3
     total_cycles = proto.cycles_per_year * proto.years
     per_activity = {}
@@ -331,12 +354,13 @@ def run_protocol(proto: Protocol, out_dir: str | Path, *, progress: bool = False
         "activities": per_activity,
     }
     for surf in (head, cup):
-        write_npz_atomic(out / f"wear_{surf.name}.npz", directions=surf.directions,
+        folder.write_npz(wear_field_file(surf.name), directions=surf.directions,
                          vertices_m=surf.unworn_vertices_m(), faces=surf.faces,
                          areas_m2=surf.areas_m2, depth_m=surf.depth_m,
                          rate_m_per_year=surf.depth_m / proto.years,
                          radius_m=np.array(surf.radius_m), frame=np.array(surf.frame))
-    write_json_atomic(out / "summary.json", summary)
+    folder.write_json(SUMMARY_FILE, summary)
+    folder.set_state(STATE_COMPLETE, update=proto.updates, updates=proto.updates, protocol=True)
     return summary
 
 

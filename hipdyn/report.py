@@ -30,8 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
+from hipdyn.atomic import write_text_atomic
 from hipdyn.errors import ResultsError
-from hipdyn.results import Results, load_results, write_text_atomic
+from hipdyn.results import Results, load_results
 from hipdyn.units import M_TO_MM, M_TO_UM
 from hipdyn.viz.data import last_cycle
 from hipdyn.viz.projection import lambert_azimuthal

@@ -62,7 +62,7 @@ def cmd_sweep(args) -> int:
                           "existing cluster's workers are used, so give only one of them")
     from hipdyn.cli_options import case_overrides, shorten_interval
     from hipdyn.params import Case
-    from hipdyn.results import check_out_path
+    from hipdyn.resultdir import check_out_path
 
     if args.scheduler is not None and not args.dry_run:
         from hipdyn.sweep.run import check_scheduler_address

@@ -1,123 +1,67 @@
-"""Result directories: every file in them, written and read back, and the rules that keep
-a directory honest.
+"""Reading result directories back: the file names, the state, and :class:`Results`.
 
-Layout of a result directory ``DIR`` (one run of ``hipdyn run``)::
-
-    DIR/case.toml            fully resolved inputs (SI keys); `hipdyn run DIR/case.toml` reruns it
-    DIR/gait.npz             the exact gait samples (float64) the run used
-    DIR/gait.csv             the same as a hipdyn gait CSV when the gait came from files
-                             (case.toml's gait.file points at it)
-    DIR/status.json          {"state": "running" | "complete" | "failed", "update", "updates",
-                             "mc_done", "horizon_Mc", "pid", ...}, rewritten after every update
-    DIR/summary.json         scalar results, units in the key names
-    DIR/timeseries.parquet   one row per output time of the first and last measured cycles
-    DIR/wear_head.npz        head wear field, femur frame     (wear runs)
-    DIR/wear_cup.npz         cup wear field, pelvis frame     (wear runs)
-    DIR/wear_head.vtp, DIR/wear_cup.vtp   the same as VTK XML PolyData for ParaView
-    DIR/wear_head.pvd, DIR/wear_cup.pvd   ParaView collections over the geometry updates
-    DIR/vtk/wear_<surface>_uNNNN.vtp      the field after update NNNN (listed by the .pvd)
-    DIR/wear_head.ply, DIR/wear_cup.ply   the same fields as ASCII PLY (geometry only in ParaView)
-    DIR/wear_history.csv     cumulative wear after each geometry update
-    DIR/checkpoint.npz       state to resume a multi-update wear run (removed when complete)
-    DIR/.hipdyn.lock         held by the process writing DIR (its pid inside)
+Layout and write rules: :mod:`hipdyn.resultdir`, which writes every file named here.
 
 Wear field ``.npz`` arrays: ``directions`` (n, 3) unit node directions,
 ``vertices_m`` (n, 3) unworn node positions, ``faces`` (m, 3) int, ``areas_m2``
 (n,), ``depth_m`` (n,) accumulated wear depth, ``rate_m_per_Mc`` (n,) depth
 per 10⁶ cycles, and the scalars ``radius_m`` and ``frame``.
 
-The rules:
-
-* every file is written to a temporary name in the same directory, fsynced and
-  renamed (:mod:`hipdyn.atomic`), so a killed run never leaves a truncated
-  file; the writer deletes temporaries a killed predecessor left;
-* one writer at a time: :class:`DirectoryLock` (``fcntl`` lock on
-  ``.hipdyn.lock``, released by the kernel when the process dies);
-* a directory that already holds a run is refused unless ``force``, which first
-  deletes hipdyn's own files (:data:`RUN_FILES`) and nothing else;
-* :func:`load_results` reads only complete runs: it refuses a directory whose
-  ``status.json`` says running or failed, and anything malformed is a
-  :class:`~hipdyn.errors.ResultsError` naming the file.
+:func:`load_results` reads only complete runs: it refuses a directory whose
+``status.json`` says running or failed, and anything malformed is a
+:class:`~hipdyn.errors.ResultsError` naming the file.
 """
 
 from __future__ import annotations
 
-import contextlib
-import errno
-import fcntl
-import io
 import json
 import logging
-import os
-import shutil
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from hipdyn.atomic import (
-    make_folder,
-    remove_stale_temporaries,
-    write_bytes_atomic,
-    write_text_atomic,
-)
+from hipdyn.dirlock import LOCK_FILE, holder_text, is_locked
 from hipdyn.errors import ResultsError
-from hipdyn.units import M_TO_UM
 
-__all__ = ["DirectoryLock", "Results", "WearField", "load_results", "prepare_run_directory",
-           "read_state", "set_state", "write_bytes_atomic", "write_json_atomic",
-           "write_npz_atomic", "write_parquet_atomic", "write_text_atomic"]
+__all__ = ["Results", "WearField", "load_results", "read_state", "read_summary"]
 
 log = logging.getLogger("hipdyn")
 
 STATE_RUNNING, STATE_COMPLETE, STATE_FAILED = "running", "complete", "failed"
 STATES = (STATE_RUNNING, STATE_COMPLETE, STATE_FAILED)
-LOCK_FILE = ".hipdyn.lock"
+#: the file names of a result directory (hipdyn.resultdir writes them)
+CASE_FILE = "case.toml"
+GAIT_NPZ_FILE = "gait.npz"
+GAIT_CSV_FILE = "gait.csv"
+STATUS_FILE = "status.json"
+SUMMARY_FILE = "summary.json"
+TIMESERIES_FILE = "timeseries.parquet"
+HISTORY_FILE = "wear_history.csv"
+CHECKPOINT_FILE = "checkpoint.npz"
+MANIFEST_FILE = ".hipdyn-manifest.json"
 VTK_DIR = "vtk"
-#: every file (and the one folder) a run writes; --force deletes these and nothing else
-RUN_FILES = ("case.toml", "gait.npz", "gait.csv", "status.json", "summary.json",
-             "timeseries.parquet", "wear_history.csv", "checkpoint.npz",
-             *(f"wear_{s}.{ext}" for s in ("head", "cup") for ext in ("npz", "ply", "vtp", "pvd")))
-#: files whose presence means the directory holds (or held) a run
-_RUN_MARKERS = ("case.toml", "status.json", "summary.json", "checkpoint.npz")
 #: largest JSON/TOML side file read into memory [bytes]
 _MAX_SIDE_FILE = 64 * 1024 * 1024
 
 
-# ---- writing -----------------------------------------------------------------------
+def wear_field_file(surface: str) -> str:
+    """``wear_<surface>.npz``: the final wear field of ``"head"`` or ``"cup"``."""
+    return f"wear_{surface}.npz"
 
-def _jsonable(value):
+
+def jsonable(value):
+    """``value`` with numpy arrays and scalars turned into JSON's types."""
     if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
+        return {k: jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):
         return value.item()
     return value
-
-
-def write_json_atomic(path: str | Path, data: dict) -> None:
-    write_text_atomic(path, json.dumps(_jsonable(data), indent=2, sort_keys=False) + "\n")
-
-
-def write_parquet_atomic(path: str | Path, frame) -> None:
-    buf = io.BytesIO()
-    frame.to_parquet(buf, index=False)
-    write_bytes_atomic(path, buf.getvalue())
-
-
-def write_npz_atomic(path: str | Path, **arrays) -> None:
-    buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
-    write_bytes_atomic(path, buf.getvalue())
-
-
-def set_state(out_dir: str | Path, state: str, **info) -> None:
-    """Mark the directory's run state (``running``, ``complete`` or ``failed``)."""
-    write_json_atomic(Path(out_dir) / "status.json", {"state": state, "pid": os.getpid(), **info})
 
 
 def _read_side_file(path: Path) -> str:
@@ -144,6 +88,11 @@ def read_json_object(path: str | Path, what: str) -> dict:
     return data
 
 
+def read_summary(out_dir: str | Path) -> dict:
+    """``summary.json`` of a result directory as a dict (ResultsError when damaged)."""
+    return read_json_object(Path(out_dir) / SUMMARY_FILE, "summary")
+
+
 def read_state(out_dir: str | Path) -> dict:
     """Content of ``status.json`` (``{"state": "unknown"}`` when there is none).
 
@@ -160,172 +109,6 @@ def read_state(out_dir: str | Path) -> dict:
         raise ResultsError(f"{path}: state {data.get('state')!r} is not one of "
                            f"{', '.join(STATES)}; the file is damaged or not hipdyn's")
     return data
-
-
-# ---- one writer at a time ------------------------------------------------------------
-
-class DirectoryLock:
-    """An exclusive, non-blocking lock on a result directory (``DIR/.hipdyn.lock``).
-
-    ``fcntl.flock`` on the lock file: the kernel drops it when the holder dies,
-    so a killed run never leaves the directory locked.  The file holds the
-    holder's pid, for the message a second writer gets.
-
-    Raises
-    ------
-    ResultsError
-        From :meth:`acquire` when another process holds the lock.
-    """
-
-    def __init__(self, out_dir: str | Path):
-        self.path = Path(out_dir) / LOCK_FILE
-        self._fd: int | None = None
-
-    def acquire(self) -> DirectoryLock:
-        while True:
-            try:
-                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
-            except OSError as exc:
-                raise ResultsError(f"{self.path.parent}: cannot create the lock file "
-                                   f"({exc.strerror or exc}); check that the folder is "
-                                   "writable") from None
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except OSError as exc:
-                os.close(fd)
-                if exc.errno not in (errno.EAGAIN, errno.EACCES):
-                    raise ResultsError(f"{self.path}: cannot lock ({exc.strerror})") from None
-                raise ResultsError(f"{self.path.parent}: another hipdyn process "
-                                   f"({holder_text(self.path)}) is writing this result "
-                                   "directory; wait for it to finish or choose another "
-                                   "--out") from None
-            # the previous holder may have unlinked the file between our open and lock
-            try:
-                same = os.fstat(fd).st_ino == os.stat(self.path).st_ino
-            except FileNotFoundError:
-                same = False
-            if same:
-                break
-            os.close(fd)
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
-        self._fd = fd
-        return self
-
-    def release(self) -> None:
-        if self._fd is None:
-            return
-        with contextlib.suppress(OSError):
-            self.path.unlink()
-        os.close(self._fd)
-        self._fd = None
-
-    def __enter__(self) -> DirectoryLock:
-        return self.acquire()
-
-    def __exit__(self, *exc) -> None:
-        self.release()
-
-
-def holder_text(lock_path: Path) -> str:
-    try:
-        pid = lock_path.read_text(encoding="ascii").strip()
-    except (OSError, UnicodeDecodeError):
-        pid = ""
-    return f"pid {pid}" if pid.isdigit() else "pid unknown"
-
-
-def is_locked(out_dir: str | Path) -> bool:
-    """True while a live process holds the directory's lock."""
-    path = Path(out_dir) / LOCK_FILE
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return False
-    try:
-        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
-    except OSError:
-        return True
-    finally:
-        os.close(fd)
-    return False
-
-
-def check_out_path(out: str | Path, option: str = "--out") -> Path:
-    """The result directory ``out`` as a Path, refusing an empty name or a file."""
-    if not str(out).strip():
-        raise ResultsError(f"{option} '': empty directory name; name the result directory, "
-                           "e.g. --out hipdyn-results")
-    path = Path(out)
-    if path.exists() and not path.is_dir():
-        raise ResultsError(f"{option} {path}: a file of that name exists; a result directory "
-                           "is a folder: choose another name")
-    return path
-
-
-def holds_run(out_dir: str | Path) -> bool:
-    """True when ``out_dir`` holds (part of) a hipdyn run."""
-    out = Path(out_dir)
-    return any((out / name).exists() for name in _RUN_MARKERS) or (out / VTK_DIR).is_dir()
-
-
-def remove_run_files(out_dir: str | Path) -> None:
-    """Delete hipdyn's own files of a run in ``out_dir`` (:data:`RUN_FILES`, ``vtk/``)."""
-    out = Path(out_dir)
-    try:
-        for name in RUN_FILES:
-            (out / name).unlink(missing_ok=True)
-        vtk = out / VTK_DIR
-        if vtk.is_dir():
-            for f in vtk.glob("wear_*_u*.vtp"):
-                f.unlink()
-            with contextlib.suppress(OSError):
-                vtk.rmdir()  # only if nothing else is in it
-    except OSError as exc:
-        raise ResultsError(f"{out}: cannot remove the previous run's files "
-                           f"({exc.strerror or exc})") from None
-
-
-def prepare_run_directory(out_dir: str | Path, *, force: bool = False) -> DirectoryLock:
-    """Create/lock ``out_dir`` for a new run; refuse one holding a run unless ``force``.
-
-    Returns
-    -------
-    DirectoryLock
-        Held; the caller releases it when the run ends.
-    """
-    out = check_out_path(out_dir)
-    make_folder(out, ResultsError, "result directory")
-    lock = DirectoryLock(out).acquire()
-    try:
-        if holds_run(out):
-            if not force:
-                state = read_state_lenient(out)
-                raise ResultsError(
-                    f"{out}: already holds a hipdyn run (state: {state}); choose another "
-                    "--out, continue it with 'hipdyn run --resume DIR', or add --force to "
-                    "replace it")
-            remove_run_files(out)
-        remove_stale_temporaries(out)
-    except BaseException:
-        lock.release()
-        raise
-    return lock
-
-
-def read_state_lenient(out_dir: str | Path) -> str:
-    """The state word of ``status.json``; "damaged" or "unknown" instead of raising."""
-    try:
-        return str(read_state(out_dir).get("state"))
-    except ResultsError:
-        return "damaged status.json"
-
-
-def clean_vtk_folder(out_dir: str | Path) -> None:
-    """Delete per-update ``.vtp`` files of updates not in the checkpoint (a resume)."""
-    vtk = Path(out_dir) / VTK_DIR
-    if vtk.is_dir():
-        shutil.rmtree(vtk, ignore_errors=True)
 
 
 # ---- reading ---------------------------------------------------------------------------
@@ -466,9 +249,12 @@ def load_results(out_dir: str | Path, *, allow_incomplete: bool = False) -> Resu
     if not path.is_dir():
         raise ResultsError(f"{path}: no such result directory; run 'hipdyn run --out {path}'")
     state = read_state(path)
+    if state.get("protocol") and state["state"] != STATE_COMPLETE and not allow_incomplete:
+        raise ResultsError(f"{path}: an activity protocol that did not finish (state "
+                           f"{state['state']}); run it again with --force")
     if not allow_incomplete:
         check_complete(path, state)
-    if state["state"] == "unknown" and (path / "summary.json").is_file():
+    if state["state"] in ("unknown", STATE_COMPLETE) and (path / "summary.json").is_file():
         raw = read_json_object(path / "summary.json", "summary")
         if "activities" in raw and "protocol" in raw:
             folders = ", ".join(str(d) for d in sorted(path.iterdir())
@@ -476,6 +262,7 @@ def load_results(out_dir: str | Path, *, allow_incomplete: bool = False) -> Resu
             raise ResultsError(f"{path}: an activity protocol's totals, not one run; its "
                                f"activity folders are runs on the shared surfaces (the last "
                                f"one holds the protocol's final wear): {folders}")
+    if state["state"] == "unknown" and (path / "summary.json").is_file():
         log.warning("%s: no status.json; reading it as a complete run", path)
     summary_file = path / "summary.json"
     if not summary_file.is_file():
@@ -501,19 +288,6 @@ def load_results(out_dir: str | Path, *, allow_incomplete: bool = False) -> Resu
     return Results(path, state, summary, timeseries, case, wear)
 
 
-# ---- the files of a run ------------------------------------------------------------------
-
-
-def save_gait(gait, path: Path) -> None:
-    """The exact gait samples of a run (float64), so a resumed run uses the same cycle."""
-    write_npz_atomic(path, time_s=gait.time_s, angles_rad=gait.angles_rad, force_N=gait.force_N,
-                     period_s=np.array(gait.period_s), force_frame=np.array(gait.force_frame),
-                     name=np.array(gait.name), source=np.array(gait.source),
-                     body_mass_kg=np.array(np.nan if gait.body_mass_kg is None
-                                           else gait.body_mass_kg),
-                     grid_points=np.array(gait.grid_points))
-
-
 _GAIT_KEYS = ("time_s", "angles_rad", "force_N", "period_s", "force_frame", "name", "source",
               "body_mass_kg", "grid_points")
 
@@ -533,141 +307,3 @@ def load_saved_gait(path: Path):
                          None if np.isnan(mass) else mass, int(z["grid_points"]))
     except (HipdynError, TypeError, ValueError) as exc:
         raise ResultsError(f"{path}: the saved gait is damaged ({exc})") from None
-
-
-def write_gait_csv(gait, path: Path) -> Path:
-    """The gait as a hipdyn gait CSV (radians, newtons, 17 significant digits: exact).
-
-    ``case.toml`` points at it (``gait.file``) when the gait came from files, so
-    ``hipdyn run DIR/case.toml`` reruns the same cycle.
-    """
-    from hipdyn.gait.cycle import ANGLE_NAMES
-
-    def one_line(text) -> str:
-        return " ".join(str(text).split())
-
-    head = ["# hipdyn gait cycle saved with a run, CSV schema in docs/gait_input.md",
-            f"# name: {one_line(gait.name)}", f"# source: {one_line(gait.source)}",
-            f"# force_frame: {gait.force_frame}", f"# period_s: {gait.period_s!r}"]
-    if gait.body_mass_kg is not None:
-        head.append(f"# body_mass_kg: {gait.body_mass_kg!r}")
-    head.append(",".join(["time [s]", *(f"{a} [rad]" for a in ANGLE_NAMES), "Fx [N]", "Fy [N]",
-                          "Fz [N]"]))
-    rows = np.column_stack([gait.time_s, gait.angles_rad, gait.force_N])
-    body = [",".join(repr(float(v)) for v in row) for row in rows]
-    return write_text_atomic(path, "\n".join(head + body) + "\n")
-
-
-def write_checkpoint(out: Path, st, head_depth_m: np.ndarray, cup_depth_m: np.ndarray,
-                     case_toml: str, head_rim_depth_m: np.ndarray,
-                     cup_rim_depth_m: np.ndarray) -> None:
-    """``checkpoint.npz``: the run state after an update, and the case it belongs to
-    (the rim-edge parts of the depths, ``WornSurface.rim_depth_m``, with them)."""
-    arrays = {
-        "update": np.array(st.update), "mc_done": np.array(st.mc_done),
-        "head_depth_m": head_depth_m, "cup_depth_m": cup_depth_m,
-        "head_rim_depth_m": head_rim_depth_m, "cup_rim_depth_m": cup_rim_depth_m,
-        "history_json": np.array(json.dumps(st.history)),
-        "totals_json": np.array(json.dumps(st.totals)),
-        "case_toml": np.array(case_toml),
-    }
-    if st.first_rows is not None:
-        arrays["first_rows"] = st.first_rows
-    if getattr(st, "last_rows", None) is not None:
-        arrays["last_rows"] = st.last_rows  # the solved schedule's kinematics (force table)
-    write_npz_atomic(out / "checkpoint.npz", **arrays)
-
-
-def read_checkpoint(path: Path, n_head: int, n_cup: int) -> dict:
-    """``checkpoint.npz`` as a dict, checked against the current mesh sizes.
-
-    Returns
-    -------
-    dict
-        ``update``, ``mc_done``, ``history``, ``totals``, ``first_rows`` (or
-        None), ``head_depth_m``, ``cup_depth_m`` and ``case_toml`` ("" for a
-        checkpoint of an older version).
-    """
-    keys = ("update", "mc_done", "head_depth_m", "cup_depth_m", "history_json", "totals_json")
-    z = npz_arrays(path, "checkpoint", keys)
-    with open_npz(path, "checkpoint") as f:
-        extra = {k: f[k] for k in ("first_rows", "case_toml", "last_rows", "head_rim_depth_m",
-                                   "cup_rim_depth_m") if k in f.files}
-    try:
-        out = {"update": int(z["update"]), "mc_done": float(z["mc_done"]),
-               "history": json.loads(str(z["history_json"])),
-               "totals": json.loads(str(z["totals_json"])),
-               "first_rows": extra.get("first_rows"), "last_rows": extra.get("last_rows"),
-               "head_depth_m": np.asarray(z["head_depth_m"], dtype=float).copy(),
-               "cup_depth_m": np.asarray(z["cup_depth_m"], dtype=float).copy(),
-               # older checkpoints have no rim parts: nothing worn on the rim
-               "head_rim_depth_m": np.asarray(extra.get(
-                   "head_rim_depth_m", np.zeros(np.shape(z["head_depth_m"]))), dtype=float).copy(),
-               "cup_rim_depth_m": np.asarray(extra.get(
-                   "cup_rim_depth_m", np.zeros(np.shape(z["cup_depth_m"]))), dtype=float).copy(),
-               "case_toml": str(extra.get("case_toml", ""))}
-    except (TypeError, ValueError) as exc:
-        raise ResultsError(f"{path}: the checkpoint is damaged ({exc}); start the run again "
-                           "with --force") from None
-    if not isinstance(out["history"], list) or not isinstance(out["totals"], dict):
-        raise ResultsError(f"{path}: the checkpoint is damaged (history/totals); start the run "
-                           "again with --force")
-    if len(out["head_depth_m"]) != n_head or len(out["cup_depth_m"]) != n_cup:
-        raise ResultsError(
-            f"{path}: the checkpoint's wear fields have {len(out['head_depth_m'])} head and "
-            f"{len(out['cup_depth_m'])} cup nodes, but this case's meshes have {n_head} and "
-            f"{n_cup} (another wear.mesh_level); resume with the case it was written for, or "
-            "start again with --force")
-    return out
-
-
-def write_wear_field(out: Path, surf, mc: float, *, update: int | None = None) -> None:
-    """Write one surface's wear field: ``.npz``, ``.ply``, ``.vtp`` and the ``.pvd`` entry.
-
-    Parameters
-    ----------
-    out : Path
-        Result directory.
-    surf : WornSurface
-        Its ``depth_m`` is the accumulated depth after ``mc`` Mc.
-    mc : float
-        Millions of cycles predicted so far (> 0).
-    update : int, optional
-        Geometry update number (1-based): also write ``vtk/wear_<name>_u<update>.vtp``
-        and add it to ``wear_<name>.pvd``.  None: the final field only.
-    """
-    from hipdyn.mesh import write_ply
-    from hipdyn.vtkxml import write_pvd, write_vtp
-
-    verts = surf.unworn_vertices_m()
-    rate = surf.depth_m / mc
-    arrays = {"wear_depth_um": surf.depth_m * M_TO_UM, "wear_rate_um_per_Mc": rate * M_TO_UM,
-              "node_area_mm2": surf.areas_m2 * 1e6}
-    if update is not None:
-        rel = f"{VTK_DIR}/wear_{surf.name}_u{update:04d}.vtp"
-        write_vtp(out / rel, verts * 1e3, surf.faces, arrays)
-        entries = [(t, f) for t, f in _pvd_entries(out / f"wear_{surf.name}.pvd")
-                   if f != rel and (out / f).is_file()]
-        write_pvd(out / f"wear_{surf.name}.pvd", [*entries, (mc, rel)])
-        return
-    write_npz_atomic(out / f"wear_{surf.name}.npz", directions=surf.directions,
-                     vertices_m=verts, faces=surf.faces, areas_m2=surf.areas_m2,
-                     depth_m=surf.depth_m, rate_m_per_Mc=rate,
-                     radius_m=np.array(surf.radius_m), frame=np.array(surf.frame))
-    write_ply(out / f"wear_{surf.name}.ply", verts * 1e3, surf.faces,
-              {"wear_depth_um": arrays["wear_depth_um"],
-               "wear_rate_um_per_Mc": arrays["wear_rate_um_per_Mc"]})
-    write_vtp(out / f"wear_{surf.name}.vtp", verts * 1e3, surf.faces, arrays)
-
-
-def _pvd_entries(path: Path) -> list[tuple[float, str]]:
-    from xml.etree.ElementTree import ParseError
-
-    from hipdyn.vtkxml import read_pvd
-
-    if not path.is_file():
-        return []
-    try:
-        return read_pvd(path)
-    except (OSError, ParseError, TypeError, ValueError):
-        return []  # rebuilt from the updates that follow

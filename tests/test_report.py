@@ -13,6 +13,7 @@ import pandas as pd
 import pytest
 
 from hipdyn import load_results
+from hipdyn.atomic import write_text_atomic
 from hipdyn.cli import main
 from hipdyn.errors import ResultsError
 from hipdyn.report import (
@@ -25,14 +26,14 @@ from hipdyn.report import (
     write_html_report,
     write_table_csv,
 )
-from hipdyn.results import set_state, write_json_atomic, write_text_atomic
+from hipdyn.resultdir import ResultDir, write_json_atomic
 
 
 def _fake_result(path, summary: dict, case_toml: str = "[friction]\nlaw = \"none\"\n"):
     """A minimal result directory: summary, case and state, no time series or wear."""
     write_json_atomic(path / "summary.json", summary)
     write_text_atomic(path / "case.toml", case_toml)
-    set_state(path, "complete")
+    ResultDir(path).set_state("complete")
     return path
 
 

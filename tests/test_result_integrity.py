@@ -17,11 +17,14 @@ import pandas as pd
 import pytest
 
 from hipdyn.atomic import atomic_target, remove_stale_temporaries
+from hipdyn.dirlock import DirectoryLock
 from hipdyn.errors import DislocationError, ResultsError
 from hipdyn.gait import GaitCycle, iso14242_1
 from hipdyn.params import Case
-from hipdyn.results import DirectoryLock, load_results, read_state
-from hipdyn.runner import gait_warnings, run_case
+from hipdyn.resultdir import ResultDir
+from hipdyn.results import load_results, read_state
+from hipdyn.run_inputs import gait_warnings
+from hipdyn.runner import run_case
 from hipdyn.vtkxml import read_pvd, read_vtp
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -69,7 +72,7 @@ def test_force_replaces_a_wear_run_and_leaves_no_stale_wear(small_result_dir, tm
     out = tmp_path / "r"
     shutil.copytree(small_result_dir, out)
     (out / "notes.txt").write_text("mine")
-    (out / ".summary.json.abc123.tmp.json").write_text("{")  # left by a killed writer
+    (out / ".summary.json.abc123.hipdyn-tmp.json").write_text("{")  # left by a killed writer
     proc = hipdyn("run", "--no-wear", "--friction", "none", "--out", out, "--quiet")
     assert proc.returncode == 2 and "already holds a hipdyn run" in proc.stderr
     assert (out / "wear_cup.npz").is_file(), "a refused run touches nothing"
@@ -79,7 +82,7 @@ def test_force_replaces_a_wear_run_and_leaves_no_stale_wear(small_result_dir, tm
     assert not {n for n in names if n.startswith("wear_")}, names
     assert "vtk" not in names and "checkpoint.npz" not in names
     assert (out / "notes.txt").read_text() == "mine", "--force deletes only hipdyn's files"
-    assert not any(".tmp" in n for n in names)
+    assert not any("hipdyn-tmp" in n for n in names)
     assert read_state(out)["state"] == "complete"
     assert not load_results(out).wear
 
@@ -100,10 +103,10 @@ def test_atomic_writer_unlinks_its_temporary_on_failure(tmp_path):
         tmp.write_text("half")
         raise RuntimeError("writer failed")
     assert list(tmp_path.iterdir()) == []
-    (tmp_path / ".a.json.k2j3_x.tmp.json").write_text("{")
+    (tmp_path / ".a.json.k2j3_x.hipdyn-tmp.json").write_text("{")
     (tmp_path / ".hidden").write_text("not ours")
     removed = remove_stale_temporaries(tmp_path)
-    assert [p.name for p in removed] == [".a.json.k2j3_x.tmp.json"]
+    assert [p.name for p in removed] == [".a.json.k2j3_x.hipdyn-tmp.json"]
     assert (tmp_path / ".hidden").is_file()
 
 
@@ -176,12 +179,12 @@ def test_resume_without_a_checkpoint_starts_from_scratch(two_updates, reference,
     out.mkdir()
     for name in ("case.toml", "gait.npz"):
         shutil.copy2(reference / name, out / name)
-    (out / "status.json").write_text(json.dumps({"state": "running", "update": 0}))
-    (out / ".checkpoint.npz.zz9_q.tmp.npz").write_bytes(b"PK")
+    ResultDir(out).set_state("running", update=0)
+    (out / ".checkpoint.npz.zz9_q.hipdyn-tmp.npz").write_bytes(b"PK")
     proc = hipdyn("run", "--resume", out, "--quiet")
     assert proc.returncode == 0, proc.stderr
     assert _summary(out) == _summary(reference)
-    assert not any(".tmp" in p.name for p in out.iterdir())
+    assert not any("hipdyn-tmp" in p.name for p in out.iterdir())
 
 
 def test_resume_continues_from_the_checkpoint(two_updates, reference, tmp_path, monkeypatch):
@@ -191,11 +194,11 @@ def test_resume_continues_from_the_checkpoint(two_updates, reference, tmp_path, 
     original = runner.CaseRunner._update
     calls = {"n": 0}
 
-    def killed(self, st, bar):
+    def killed(self, st):
         calls["n"] += 1
         if calls["n"] == 2:
             raise KeyboardInterrupt
-        return original(self, st, bar)
+        return original(self, st)
 
     monkeypatch.setattr(runner.CaseRunner, "_update", killed)
     with pytest.raises(KeyboardInterrupt):
@@ -212,10 +215,8 @@ def test_resume_refuses_a_case_that_differs_from_case_toml(two_updates, tmp_path
     out = tmp_path / "run"
     out.mkdir()
     (out / "case.toml").write_text(two_updates.to_toml())
-    (out / "status.json").write_text(json.dumps({"state": "running"}))
-    from hipdyn.results import save_gait
-
-    save_gait(iso14242_1(), out / "gait.npz")
+    ResultDir(out).set_state("running")
+    ResultDir(out).save_gait(iso14242_1())
     other = two_updates.replace(friction={"law": "stribeck"})
     with pytest.raises(ResultsError, match=r"friction\.law"):
         run_case(other, iso14242_1(), out, resume=True)
@@ -243,10 +244,18 @@ def test_zero_load_and_wear_beyond_the_clearance_are_warned(tmp_path):
     assert any("hip load is zero" in w for w in gait_warnings(zero))
     # an absurd horizon in one fixed update (Hertz-patch mode): metres of wear
     huge = Case().replace(friction={"law": "none"},
-                          wear={"mesh_level": 4, "horizon_Mc": 1e5, "update_interval_Mc": 1e5,
+                          wear={"mesh_level": 4, "horizon_Mc": 400.0, "update_interval_Mc": 400.0,
                                 "pressure": "hertz"})
     summary = run_case(huge, iso, tmp_path / "huge")
     assert any("exceeds the radial clearance" in w for w in summary["warnings"])
+
+
+def test_a_horizon_no_implant_lives_is_refused_before_anything_runs(tmp_path):
+    """1e9 Mc as one update used to run on for minutes with no output."""
+    proc = hipdyn("run", "--mc", "1e9", "--update-every", "1e9", "--out", tmp_path / "r")
+    assert proc.returncode == 2 and "wear.horizon_Mc = 1e+09" in proc.stderr, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert not (tmp_path / "r").exists()
 
 
 def test_progress_lines_when_stderr_is_not_a_terminal(tmp_path):

@@ -13,10 +13,11 @@ import math
 import numpy as np
 import pytest
 
+from hipdyn.checkpoint import RunState, checkpoint_arrays, read_checkpoint
 from hipdyn.contact.rim import CupRim, round_off, rounding_area_m2
 from hipdyn.contact.rim_solver import RimSolver, head_at_separation
 from hipdyn.params import Case
-from hipdyn.results import read_checkpoint, write_checkpoint
+from hipdyn.resultdir import write_npz_atomic
 from hipdyn.wear.solved import CycleKinematics, SolvedWear
 from hipdyn.wear.surface import surfaces_for
 
@@ -135,11 +136,14 @@ def test_centred_rows_wear_nothing_on_the_rim():
 
 
 def test_checkpoint_keeps_the_rim_depths(tmp_path):
-    class State:
-        update, mc_done, history, totals, first_rows = 3, 0.4, [], {}, None
+    class Surface:
+        def __init__(self, depth, share):
+            self.depth_m, self.rim_depth_m = depth, share * depth
 
     head_d, cup_d = np.linspace(0, 1e-6, 7), np.linspace(0, 2e-6, 9)
-    write_checkpoint(tmp_path, State(), head_d, cup_d, "", 0.5 * head_d, 0.25 * cup_d)
+    arrays = checkpoint_arrays(RunState(update=3, mc_done=0.4), Surface(head_d, 0.5),
+                               Surface(cup_d, 0.25), "")
+    write_npz_atomic(tmp_path / "checkpoint.npz", **arrays)
     z = read_checkpoint(tmp_path / "checkpoint.npz", 7, 9)
     np.testing.assert_array_equal(z["head_rim_depth_m"], 0.5 * head_d)
     np.testing.assert_array_equal(z["cup_rim_depth_m"], 0.25 * cup_d)

@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from quasistatic_oracle import quasistatic_running_in
 
 from hipdyn.params import Case
-from hipdyn.wear.schedule import (
+from hipdyn.wear.stability import (
     AdaptiveSchedule,
     IncrementFilter,
     StabilityBound,
-    quasistatic_running_in,
 )
 
 
@@ -122,8 +122,8 @@ def test_measured_depth_feedback_stays_below_the_stability_bound(case, iso_gait)
     cycle's wear feeds back on it: the filtered rate must be positive (it wears the rough
     peaks), below the rate the schedule's bound assumes, and below the unfiltered rate."""
     from hipdyn.runner import surfaces_for
-    from hipdyn.wear.schedule import WearUpdater
     from hipdyn.wear.solved import CycleKinematics, SolvedWear
+    from hipdyn.wear.stability import WearUpdater
 
     kin = CycleKinematics.quasistatic(iso_gait, 50, case.geometry.radial_clearance_m)
     incs = {}
@@ -182,8 +182,8 @@ def test_guards_speak():
     from types import SimpleNamespace
 
     from hipdyn.gait import iso14242_1
+    from hipdyn.guards import add_warnings, guard_warnings, rim_overlap_warning
     from hipdyn.simulate import Simulation
-    from hipdyn.wear.running_in import add_warnings, guard_warnings, rim_overlap_warning
 
     gait = iso14242_1()
     case = Case().replace(friction={"law": "none"})
@@ -202,31 +202,46 @@ def test_guards_speak():
 
 
 def test_solved_schedule_resumes_exactly(tmp_path, iso_gait, monkeypatch):
-    """Interrupted after a checkpoint, a resumed solved run ends with the same numbers."""
+    """Killed during any update, a solved run has checkpointed the update before (a kill
+    loses at most one update), and resumed it ends with every number of the whole run,
+    also when the update it resumes at reuses the last dynamics' kinematics."""
+    import pandas as pd
+
     from hipdyn.runner import run_case
-    from hipdyn.wear import running_in
+    from hipdyn.wear import schedule
 
     case = Case().replace(friction={"law": "none"}, run={"mode": "quasistatic"},
                           wear={"pressure": "solved", "mesh_level": 4, "contact_grid_cells": 24,
                                 "solve_every_rows": 10, "horizon_Mc": 0.6,
                                 "update_interval_Mc": 0.6, "dynamics_interval_Mc": 0.1})
     whole = run_case(case, iso_gait, tmp_path / "whole")
+    history = pd.read_csv(tmp_path / "whole" / "wear_history.csv")
     assert whole["geometry_updates"] >= 4
-    calls = {"n": 0}
-    original = running_in.SolvedWearRun.increments
+    reused = history.index[history["dynamics_rerun"] == 0]
+    assert len(reused), "the case must have updates that reuse the kinematics"
+    original = schedule.SolvedSchedule.step
+    timing = ("wall_time_s", "solver_ms_per_call")
+    # kill in the update after one that reused the kinematics, and in the third one
+    for kill in sorted({int(reused[0]) + 2, 3}):
+        calls = {"n": 0}
 
-    def interrupted(self, mc_done):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return original(self, mc_done)
+        def interrupted(self, measured, mc_done, kill=kill, calls=calls):
+            calls["n"] += 1
+            if calls["n"] == kill:
+                raise KeyboardInterrupt
+            return original(self, measured, mc_done)
 
-    monkeypatch.setattr(running_in.SolvedWearRun, "increments", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        run_case(case, iso_gait, tmp_path / "part")
-    monkeypatch.setattr(running_in.SolvedWearRun, "increments", original)
-    assert (tmp_path / "part" / "checkpoint.npz").is_file()
-    resumed = run_case(case, iso_gait, tmp_path / "part", resume=True)
-    for key in ("linear_wear_cup_um", "linear_wear_head_um", "volumetric_wear_total_mm3",
-                "geometry_updates"):
-        assert resumed[key] == whole[key], key
+        part = tmp_path / f"part{kill}"
+        monkeypatch.setattr(schedule.SolvedSchedule, "step", interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            run_case(case, iso_gait, part)
+        monkeypatch.setattr(schedule.SolvedSchedule, "step", original)
+        with np.load(part / "checkpoint.npz") as z:
+            assert int(z["update"]) == kill - 1
+        resumed = run_case(case, iso_gait, part, resume=True)
+        for key, value in whole.items():
+            if key not in timing:
+                assert resumed[key] == value, (kill, key)
+        again = pd.read_csv(part / "wear_history.csv")
+        pd.testing.assert_frame_equal(again.drop(columns=list(timing[1:])),
+                                      history.drop(columns=list(timing[1:])), check_exact=True)

@@ -54,7 +54,7 @@ def test_warmup_cycles_record_no_wear(small_result_dir, small_case):
     k ∫ F_N |v_T| dt of the measured cycle alone (its time series), not of both cycles."""
     assert small_case.wear.warmup_cycles == 1 and small_case.run.cycles == 1
     res = load_results(small_result_dir)
-    ts = res.timeseries[res.timeseries["update"] == 0]
+    ts = res.timeseries[res.timeseries["update"] == 1]
     assert ts["cycle"].nunique() == 1, "only the measured cycle is stored"
     t = ts.time_s.to_numpy()
     power = ts.contact_force_N.to_numpy() * ts.slip_speed_mm_s.to_numpy() * 1e-3

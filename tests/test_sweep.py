@@ -17,7 +17,8 @@ from dask.distributed import LocalCluster
 from hipdyn.cli import main
 from hipdyn.couples import COUPLES
 from hipdyn.errors import CaseError
-from hipdyn.results import read_state, set_state, write_json_atomic
+from hipdyn.resultdir import ResultDir, write_json_atomic
+from hipdyn.results import read_state
 from hipdyn.sweep import (
     STATUS_COMPLETE,
     STATUS_FAILED,
@@ -244,9 +245,9 @@ def test_finished_row_needs_complete_state_and_the_same_inputs(tmp_path, small_c
     out = tmp_path / "c"
     write_json_atomic(out / "sweep_case.json", sc.record())
     write_json_atomic(out / "summary.json", {"peak_contact_force_N": 3000.0})
-    set_state(out, "running")
+    ResultDir(out).set_state("running")
     assert finished_row(out, sc) is None
-    set_state(out, "complete")
+    ResultDir(out).set_state("complete")
     assert finished_row(out, sc)["peak_contact_force_N"] == 3000.0
     changed = SweepCase("c", sc.params, small_case.replace(wear={"horizon_Mc": 1.0}))
     assert finished_row(out, changed) is None

@@ -27,7 +27,7 @@ from hipdyn.cli import main
 from hipdyn.errors import ResultsError
 from hipdyn.layout import TIMESERIES_COLUMNS
 from hipdyn.mesh import cap, cup_axis, icosphere, node_areas
-from hipdyn.results import write_json_atomic, write_npz_atomic, write_parquet_atomic
+from hipdyn.resultdir import write_json_atomic, write_npz_atomic, write_parquet_atomic
 from hipdyn.viz import maps
 from hipdyn.viz.colours import depth_colours, get_colormap, nice_factor
 from hipdyn.viz.data import ViewerError, load_view_data, quat_to_matrix

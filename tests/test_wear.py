@@ -116,7 +116,7 @@ def test_archard_global_identity_from_the_time_series(dynamic_and_quasistatic, s
     """V per cycle = k Σ F_N |v_T| Δt: the wear fields agree with the time series."""
     root, _, _ = dynamic_and_quasistatic
     res = load_results(root / "qs")
-    ts = res.timeseries[res.timeseries["update"] == 0]
+    ts = res.timeseries[res.timeseries["update"] == 1]
     dt = np.diff(ts.time_s.to_numpy()).mean()
     work = (ts.contact_force_N * ts.slip_speed_mm_s * 1e-3).sum() * dt
     k = small_case.material.wear_factor_m2_per_N
@@ -164,7 +164,7 @@ def test_each_couple(name, tmp_path, iso_gait):
     s = run_case(case, iso_gait, tmp_path / name)
     res = load_results(tmp_path / name)
     ts = res.timeseries
-    ts = ts[ts["update"] == 0]  # one cycle (the solved schedule keeps a last update's too)
+    ts = ts[ts["update"] == 1]  # the first update's cycle (updates are numbered from 1)
     work = (ts.contact_force_N * ts.slip_speed_mm_s * 1e-3).sum() * 1e-3
     k_cup = couple.material.cup_wear_factor_m2_per_N
     k_head = couple.material.head_wear_factor_m2_per_N

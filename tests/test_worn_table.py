@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from quasistatic_oracle import quasistatic_running_in
 
 from hipdyn.contact.calibrated import build_table, worn_table
 from hipdyn.contact.laws import HertzContact
@@ -18,8 +19,7 @@ from hipdyn.dynamics import head_rhs
 from hipdyn.layout import N_COLUMNS
 from hipdyn.params import Case
 from hipdyn.simulate import Simulation
-from hipdyn.wear.running_in import TABLE_ROWS
-from hipdyn.wear.schedule import quasistatic_running_in
+from hipdyn.wear.schedule import TABLE_ROWS
 from hipdyn.wear.solved import CycleKinematics, SolvedWear
 from hipdyn.wear.surface import surfaces_for
 

@@ -14,17 +14,18 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hipdyn.atomic import write_text_atomic
 from hipdyn.errors import ClusterError, HipdynError, ResultsError
 from hipdyn.params import (
     Case,
 )
+from hipdyn.resultdir import ResultDir
 from hipdyn.results import (
+    CHECKPOINT_FILE,
     STATE_COMPLETE,
     STATE_FAILED,
     read_state,
-    set_state,
-    write_json_atomic,
-    write_text_atomic,
+    read_summary,
 )
 from hipdyn.sweep.spec import (
     CASES_DIR,
@@ -76,10 +77,9 @@ def run_sweep_case(task: dict) -> dict:
     out = Path(task["dir"])
     start = time.perf_counter()
     try:
-        write_json_atomic(out / SWEEP_CASE_FILE, task["record"])
         gait, case = _load_case_gait(task["case"])
         summary = None
-        if (out / "checkpoint.npz").is_file():
+        if (out / CHECKPOINT_FILE).is_file():
             try:
                 summary = run_case(case, gait, out, resume=True)
             except ResultsError as exc:
@@ -87,6 +87,8 @@ def run_sweep_case(task: dict) -> dict:
         if summary is None:
             # the case directory is the sweep's own: an earlier attempt in it is replaced
             summary = run_case(case, gait, out, force=True)
+        # after the run: --force clears the directory of hipdyn's files, this one included
+        ResultDir(out).write_json(SWEEP_CASE_FILE, task["record"])
     except Exception as exc:
         # any failure of one case (a bug included) is recorded, never raised into the sweep
         message = str(exc) if isinstance(exc, HipdynError) else f"{type(exc).__name__}: {exc}"
@@ -98,7 +100,9 @@ def run_sweep_case(task: dict) -> dict:
         if not isinstance(exc, HipdynError):
             info["traceback"] = traceback.format_exc()
             log.error("%s failed:\n%s", task["name"], info["traceback"])
-        set_state(out, STATE_FAILED, **info)
+        case_dir = ResultDir(out)
+        case_dir.write_json(SWEEP_CASE_FILE, task["record"])
+        case_dir.set_state(STATE_FAILED, **info)
         return {"case": task["name"], "status": STATUS_FAILED, "error": message,
                 "case_wall_time_s": time.perf_counter() - start}
     return {"case": task["name"], "status": STATUS_COMPLETE, "error": "", **summary,
@@ -118,8 +122,8 @@ def finished_row(out: Path, sc: SweepCase) -> dict | None:
         return None  # a damaged status.json: run the case again
     try:
         stored = json.loads((out / SWEEP_CASE_FILE).read_text(encoding="utf-8"))
-        summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        summary = read_summary(out)
+    except (OSError, ValueError, ResultsError):
         return None
     if stored != sc.record():
         log.info("%s: inputs changed since the last run; running it again", out)
@@ -342,8 +346,8 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, workers: int | None = None,
         case_dir = out / CASES_DIR / sc.name
         if sc.case is None:
             case_dir.mkdir(parents=True, exist_ok=True)
-            write_json_atomic(case_dir / SWEEP_CASE_FILE, sc.record())
-            set_state(case_dir, STATE_FAILED, error=sc.error)
+            ResultDir(case_dir).write_json(SWEEP_CASE_FILE, sc.record())
+            ResultDir(case_dir).set_state(STATE_FAILED, error=sc.error)
             rows[sc.name] = {"case": sc.name, "status": STATUS_FAILED, "error": sc.error}
             continue
         done = finished_row(case_dir, sc)
@@ -392,7 +396,7 @@ def _run_tasks(client, tasks: list[dict], rows: dict, sweep: Sweep, out: Path,
                 # the worker process died (KilledWorker) or the result could not travel
                 row = {"case": name, "status": STATUS_FAILED,
                        "error": f"worker failure: {type(exc).__name__}: {exc}"}
-                set_state(out / CASES_DIR / name, STATE_FAILED, error=row["error"])
+                ResultDir(out / CASES_DIR / name).set_state(STATE_FAILED, error=row["error"])
             rows[name] = {**row, "reused": False}
             failed += row["status"] == STATUS_FAILED
             bar.update(1)

@@ -8,15 +8,12 @@ import math
 from pathlib import Path
 from typing import Any
 
+from hipdyn.atomic import write_bytes_atomic, write_text_atomic
 from hipdyn.params import (
     Case,
 )
 from hipdyn.report import is_number, metric_names
-from hipdyn.results import (
-    write_bytes_atomic,
-    write_parquet_atomic,
-    write_text_atomic,
-)
+from hipdyn.resultdir import write_parquet_atomic
 from hipdyn.sweep.spec import (
     CASES_DIR,
     GAIT_KEY,

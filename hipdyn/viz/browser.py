@@ -36,7 +36,7 @@ import time
 import urllib.request
 from pathlib import Path
 
-from hipdyn.results import write_bytes_atomic
+from hipdyn.atomic import write_bytes_atomic
 from hipdyn.viz.data import ViewerError
 
 log = logging.getLogger("hipdyn")

@@ -13,7 +13,8 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from hipdyn.results import Results, write_text_atomic
+from hipdyn.atomic import write_text_atomic
+from hipdyn.results import Results
 from hipdyn.viz._meshcat import SceneTree, Visualizer, ZMQWebSocketBridge
 from hipdyn.viz.data import load_view_data
 from hipdyn.viz.scene import SceneInfo, SceneOptions, draw_scene

@@ -21,8 +21,9 @@ from pathlib import Path
 
 import numpy as np
 
+from hipdyn.atomic import write_bytes_atomic
 from hipdyn.errors import ViewerError
-from hipdyn.results import Results, write_bytes_atomic
+from hipdyn.results import Results
 from hipdyn.units import M_TO_MM, M_TO_UM
 from hipdyn.viz.colours import (
     DEFAULT_COLORMAP,

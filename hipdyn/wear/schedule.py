@@ -1,315 +1,328 @@
-"""A stable, adaptive geometry-update interval ΔN, and the increment filter it rests on.
+"""Wear schedules: what each geometry update simulates, and the wear it then applies.
 
-The explicit update ``h ← h + ΔN ḣ(h)`` feeds the worn depth back into the
-pressure.  A depth perturbation δh of wavelength λ inside the contact changes
-the pressure by ``E* π δh / λ`` (elastic half-space, composite modulus E*) or
-by ``K_ef δh`` (elastic foundation), the opposite way (deeper → less pressure),
-so one update multiplies it by the amplification factor::
+A schedule answers, for the run loop (:mod:`hipdyn.runner`):
 
-    G(λ) = 1 − ΔN k s · E* π / λ · T(λ)     (half-space)
-    G    = 1 − ΔN k s · K_ef                 (foundation, any λ)
+* how many warm-up and measured cycles an update simulates, and whether the kernel
+  accumulates Archard wear in them (:attr:`WearSchedule.kernel_wear`);
+* whether this update re-runs the dynamics (:meth:`~WearSchedule.needs_dynamics`) and
+  with which worn-gap force table (:meth:`~WearSchedule.contact_table`);
+* the per-cycle depth increments of head and cup and the interval ΔN they are applied
+  over (:meth:`~WearSchedule.step`);
+* whether the run is done (:meth:`~WearSchedule.done`).
 
-with k the wear factor, s the sliding distance per cycle of a node while in
-contact and T(λ) the transfer of the increment filter below.  The update is
-stable for ``G > −1`` at every resolved λ, and monotone (no flip-flop) for
-``G ≥ 0``.
+Two implementations:
 
-Without a filter the shortest resolved wavelength (twice the node spacing)
-sets ΔN_crit ≈ 0.04 Mc for the founding CoC case.  Such short perturbations,
-however, wear flat in ``λ / (π k s E*)`` ≈ 0.02 Mc in reality, well inside
-one update: the increment is therefore smoothed with a Gaussian of width σ
-(1.5 node spacings), transfer ``T(λ) = exp(−2π²σ²/λ²)``, which leaves the
-patch-scale shape (millimetres) alone (a relative change of order σ²/a² ≈
-0.5 % of the peak) and caps the feedback at ``max_λ T(λ)/λ = e^{−1/2} / (2πσ)``
-(at λ = 2πσ).  ΔN then follows from a target amplification ``G_min`` (default
-0: monotone, no flip-flop) and an accuracy limit that adapts as the linear
-wear rate settles: the rate may change by at most ``rate_tolerance`` per update.
+:class:`FixedSchedule`
+    Every update re-runs the dynamics; the kernel's Archard increments (mean over the
+    measured cycles) are applied over ``wear.update_interval_Mc`` (the last one cut to
+    the horizon).  Without wear: one update, no increment.
+:class:`SolvedSchedule` (``wear.pressure = "solved"``)
+    The dynamics is re-run when the geometry has moved on by
+    ``wear.dynamics_interval_Mc``; in between, the last measured cycles' kinematics are
+    reused (with the rotations prescribed, wear changes the head-centre path by the wear
+    depth only and leaves the contact direction, the normal force and the sliding as they
+    were).  The pressure is solved on the current worn gap along them
+    (:class:`hipdyn.wear.solved.SolvedWear`), the increments filtered and ΔN chosen from
+    the stability bound and the rate's change (:mod:`hipdyn.wear.stability`).
+
+Both carry their state across a checkpoint (:meth:`~WearSchedule.state`,
+:meth:`~WearSchedule.restore`), so a run resumed after any update ends with the numbers
+an uninterrupted one gives.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.spatial import cKDTree
 
-from hipdyn.units import CYCLES_PER_MC
-from hipdyn.wear.laws import stability_factor
+from hipdyn.contact.calibrated import build_table, worn_table
+from hipdyn.gait.cycle import GaitCycle
+from hipdyn.params import Case
+from hipdyn.wear.solved import CycleKinematics, SolvedWear
+from hipdyn.wear.stability import WearUpdater
 from hipdyn.wear.surface import WornSurface
 
-#: target lowest amplification factor of an update (−1 is the stability limit; 0 monotone)
-TARGET_AMPLIFICATION = 0.0
-#: at most this relative change of the linear wear rate between updates
-RATE_TOLERANCE = 0.1
-#: first interval as a fraction of the running-in time scale of the contact patch
-FIRST_FRACTION = 0.2
-#: Gaussian filter width in node spacings
-FILTER_NODE_SPACINGS = 1.5
+#: phases of the worn-gap force table built for each re-run of the dynamics
+#: (7 solves each; tests/test_worn_table.py checks this count within 2 % of the solver)
+TABLE_ROWS = 25
+#: a horizon is reached when less than this many Mc remain (floating-point sums of ΔN)
+HORIZON_SLACK_MC = 1e-9
 
-
-def node_spacing_m(surface: WornSurface) -> float:
-    """Mean node spacing [m] (square root of the mean node area)."""
-    return float(np.sqrt(np.mean(surface.areas_m2[surface.areas_m2 > 0])))
-
-
-class IncrementFilter:
-    """Volume-preserving Gaussian smoothing of a per-node depth increment.
-
-    ``Δh_i ← Σ_j w_ij A_j Δh_j / Σ_j w_ij A_j`` with ``w = exp(−d²/2σ²)`` over
-    neighbours within 3σ (chord distance), then rescaled to the unfiltered volume.
-    """
-
-    def __init__(self, surface: WornSurface, sigma_m: float):
-        self.sigma = float(sigma_m)
-        self.areas = surface.areas_m2
-        pts = surface.unworn_vertices_m()
-        tree = cKDTree(pts)
-        pairs = tree.query_pairs(3.0 * self.sigma, output_type="ndarray")
-        i = np.concatenate([pairs[:, 0], pairs[:, 1], np.arange(len(pts))])
-        j = np.concatenate([pairs[:, 1], pairs[:, 0], np.arange(len(pts))])
-        d2 = np.sum((pts[i] - pts[j]) ** 2, axis=1)
-        w = np.exp(-0.5 * d2 / self.sigma**2) * self.areas[j]
-        m = sp.csr_matrix((w, (i, j)), shape=(len(pts), len(pts)))
-        norm = np.asarray(m.sum(axis=1)).ravel()
-        self.matrix = sp.diags(1.0 / np.where(norm > 0, norm, 1.0)) @ m
-
-    def __call__(self, dh: np.ndarray) -> np.ndarray:
-        out = self.matrix @ dh
-        v_in, v_out = float(dh @ self.areas), float(out @ self.areas)
-        return out * (v_in / v_out) if v_out > 0 else out
-
-
-def peak_transfer_over_wavelength(sigma_m: float, lambda_min_m: float) -> float:
-    """``max_{λ ≥ λ_min} T(λ)/λ`` [1/m] for the Gaussian filter (σ = 0: 1/λ_min)."""
-    if sigma_m <= 0:
-        return 1.0 / lambda_min_m
-    lam = max(2.0 * math.pi * sigma_m, lambda_min_m)
-    return math.exp(-2.0 * math.pi**2 * sigma_m**2 / lam**2) / lam
-
-
-@dataclass(frozen=True)
-class StabilityBound:
-    """The feedback stiffness of one contact law: pressure change per unit depth [Pa/m].
-
-    ``stiffness_Pa_per_m`` is ``E* π max T(λ)/λ`` (half-space) or ``K_ef``
-    (foundation); ``law`` names which.
-    """
-
-    law: str
-    stiffness_Pa_per_m: float
-
-    @classmethod
-    def half_space(cls, estar_Pa: float, sigma_m: float, lambda_min_m: float):
-        return cls("half-space", estar_Pa * math.pi * peak_transfer_over_wavelength(
-            sigma_m, lambda_min_m))
-
-    @classmethod
-    def foundation(cls, kef_Pa_per_m: float):
-        return cls("elastic-foundation", float(kef_Pa_per_m))
-
-    def amplification(self, interval_cycles: float, wear_factor: float, sliding_m: float
-                      ) -> float:
-        """Lowest amplification factor G of an update of ``interval_cycles``."""
-        return 1.0 - interval_cycles * wear_factor * sliding_m * self.stiffness_Pa_per_m
-
-    def interval_for(self, amplification: float, wear_factor: float, sliding_m: float
-                     ) -> float:
-        """The interval [cycles] whose lowest amplification factor is ``amplification``."""
-        rate = wear_factor * sliding_m * self.stiffness_Pa_per_m
-        return (1.0 - amplification) / rate if rate > 0 else math.inf
+__all__ = ["TABLE_ROWS", "FixedSchedule", "SolvedSchedule", "Step", "WearSchedule",
+           "schedule_for"]
 
 
 @dataclass
-class AdaptiveSchedule:
-    """Chooses ΔN per geometry update.
+class Step:
+    """One update's wear: per-cycle increments [m/cycle] over ``interval_Mc``.
 
-    Parameters
-    ----------
-    horizon_Mc, upper_Mc : float
-        End of the run and the largest interval allowed (``wear.update_interval_Mc``).
-    adaptive : bool
-        False: always ``upper_Mc`` (the user's fixed choice); :meth:`next` then
-        returns a warning when that is unstable.
-    running_in_cycles : float
-        Time scale of the patch-scale shape [cycles] (see :func:`running_in_time_scale`),
-        which the first interval must resolve.
+    ``rim_share`` is each node's share of its increment worn on rim rows (or None).
     """
 
-    horizon_Mc: float
-    upper_Mc: float
-    adaptive: bool = True
-    running_in_cycles: float = math.inf
-    target_amplification: float = TARGET_AMPLIFICATION
-    rate_tolerance: float = RATE_TOLERANCE
-    _last_Mc: float = 0.0
-    _last_rate: float | None = None
-
-    def next(self, mc_done: float, bound: StabilityBound, wear_factor: float,
-             sliding_m: float, linear_rate: float) -> tuple[float, float, str]:
-        """(ΔN [Mc], its amplification factor, reason or warning) for the next update.
-
-        ``linear_rate``: the current largest per-cycle depth (any unit; ratios only).
-        """
-        remaining = self.horizon_Mc - mc_done
-        stable = bound.interval_for(self.target_amplification, wear_factor, sliding_m) \
-            / CYCLES_PER_MC
-        if not self.adaptive:
-            d_mc = min(self.upper_Mc, remaining)
-            g = bound.amplification(d_mc * CYCLES_PER_MC, wear_factor, sliding_m)
-            note = ""
-            if g <= -1.0:
-                note = (f"wear.update_interval_Mc = {self.upper_Mc} is unstable for this "
-                        f"contact (amplification {g:.2f} < −1, {bound.law}): depth "
-                        f"perturbations grow from update to update; use at most "
-                        f"{2 * stable / (1 - self.target_amplification):.3g} Mc or the "
-                        "adaptive schedule")
-            elif g < 0.0:
-                note = (f"wear.update_interval_Mc = {self.upper_Mc}: amplification {g:.2f} "
-                        "< 0, the wear rates oscillate between updates")
-            return d_mc, g, note
-        if self._last_rate is None:
-            accurate = FIRST_FRACTION * self.running_in_cycles / CYCLES_PER_MC
-            reason = "first"
-        else:
-            change = abs(linear_rate / self._last_rate - 1.0) if self._last_rate > 0 else 0.0
-            grow = self.rate_tolerance / change if change > 0 else 2.0
-            accurate = self._last_Mc * min(2.0, max(0.5, grow))
-            reason = "rate"
-        candidates = {"stability": stable, "accuracy": accurate, "upper bound": self.upper_Mc}
-        reason = min(candidates, key=candidates.get)
-        d_mc = min(candidates[reason], remaining)
-        # no sliver at the end: split what is left into equal intervals instead
-        if d_mc < remaining < 1.25 * d_mc:
-            d_mc = 0.5 * remaining
-        self._last_Mc = d_mc
-        self._last_rate = linear_rate
-        return d_mc, bound.amplification(d_mc * CYCLES_PER_MC, wear_factor, sliding_m), reason
-
-
-def running_in_time_scale(bound_law: str, estar_Pa: float, kef_Pa_per_m: float,
-                          contact_radius_m: float, wear_factor: float, sliding_m: float
-                          ) -> float:
-    """Cycles over which the patch-scale shape (wavelength 2a) wears in [cycles]."""
-    if bound_law == "elastic-foundation":
-        stiff = kef_Pa_per_m
-    else:
-        stiff = estar_Pa * math.pi / (2.0 * contact_radius_m)
-    rate = wear_factor * sliding_m * stiff
-    return 1.0 / rate if rate > 0 else math.inf
-
-
-@dataclass
-class UpdatePlan:
-    """One geometry update's ΔN and what chose it."""
-
+    inc_head_m: np.ndarray
+    inc_cup_m: np.ndarray
     interval_Mc: float
-    amplification: float
-    reason: str
-    sliding_m: float
+    rim_share: tuple = (None, None)
 
 
-class WearUpdater:
-    """Filters, stability bound and schedule for one run; applies each update to the surfaces.
+class WearSchedule(Protocol):
+    """What the run loop asks of a schedule (see the module docstring)."""
+
+    warmup_cycles: int
+    measured_cycles: int
+    kernel_wear: bool
+    #: updates the run will make, or None when ΔN is chosen as the run goes
+    n_updates: int | None
+    #: (kind, text) warnings for the summary
+    pending: list
+
+    def done(self, mc_done: float, update: int) -> bool: ...
+    def needs_dynamics(self, mc_done: float) -> bool: ...
+    def contact_table(self): ...
+    def step(self, measured: list | None, mc_done: float) -> Step: ...
+    def history_fields(self) -> dict: ...
+    def checks_geometry(self, more: bool) -> bool: ...
+    def centre_at_peak(self) -> np.ndarray | None: ...
+    def state(self) -> dict: ...
+    def restore(self, state: dict, measured: list) -> None: ...
+
+
+def fixed_updates(case: Case) -> int:
+    """Geometry updates of a fixed-ΔN run (1 without wear)."""
+    w = case.wear
+    if not w.enabled:
+        return 1
+    return max(1, math.ceil(w.horizon_Mc / w.update_interval_Mc - HORIZON_SLACK_MC))
+
+
+class FixedSchedule:
+    """Fixed ΔN = ``wear.update_interval_Mc``; the kernel's Archard increments."""
+
+    kernel_wear = True
+
+    def __init__(self, case: Case, head: WornSurface, cup: WornSurface):
+        w = case.wear
+        self.case = case
+        self._sizes = (len(head.depth_m), len(cup.depth_m))
+        self.enabled = w.enabled
+        quasistatic = case.run.mode == "quasistatic"
+        # equilibrium has no transient to settle: no warm-up cycles in quasi-static mode
+        self.warmup_cycles = w.warmup_cycles if (w.enabled and not quasistatic) else 0
+        self.measured_cycles = case.run.cycles
+        self.kernel_wear = w.enabled
+        self.n_updates = fixed_updates(case)
+        self.pending: list = []
+        self.measured: list | None = None
+
+    def done(self, mc_done: float, update: int) -> bool:
+        if not self.enabled:
+            return update >= 1
+        return mc_done >= self.case.wear.horizon_Mc - HORIZON_SLACK_MC
+
+    def needs_dynamics(self, mc_done: float) -> bool:
+        return True
+
+    def contact_table(self):
+        return None
+
+    def step(self, measured: list | None, mc_done: float) -> Step:
+        self.measured = measured
+        n = len(measured)
+        w = self.case.wear
+        dh = [np.zeros(0), np.zeros(0)]
+        for k, name in enumerate(("head_dh_m", "cup_dh_m")):
+            parts = [getattr(m, name) for m in measured if getattr(m, name) is not None]
+            dh[k] = (sum(parts[1:], parts[0].copy()) if parts else np.zeros(self._sizes[k])) / n
+        interval = min(w.update_interval_Mc, w.horizon_Mc - mc_done) if self.enabled else 0.0
+        return Step(dh[0], dh[1], interval)
+
+    def history_fields(self) -> dict:
+        return {}
+
+    def checks_geometry(self, more: bool) -> bool:
+        return True
+
+    def centre_at_peak(self):
+        return None
+
+    def state(self) -> dict:
+        return {}
+
+    def restore(self, state: dict, measured: list) -> None:
+        self.measured = measured
+
+
+class SolvedSchedule:
+    """The solved-pressure schedule (``wear.pressure = "solved"``).
 
     Parameters
     ----------
-    case : Case
+    case, gait : Case, GaitCycle
     head, cup : WornSurface
-    horizon_Mc, upper_Mc : float
-    adaptive : bool
     """
 
-    def __init__(self, case, head: WornSurface, cup: WornSurface, horizon_Mc: float,
-                 upper_Mc: float, adaptive: bool = True, peak_force_N: float = 3000.0):
-        from hipdyn.contact.laws import HertzContact, foundation_modulus
+    kernel_wear = False
+    n_updates = None
 
-        self.case, self.head, self.cup = case, head, cup
-        spacing = max(node_spacing_m(head), node_spacing_m(cup))
-        self.sigma = FILTER_NODE_SPACINGS * spacing
-        self.filters = {s.name: IncrementFilter(s, self.sigma) for s in (head, cup)}
-        hertz = HertzContact.from_case(case)
-        self.estar = hertz.effective_modulus_Pa
-        if case.contact.model == "elastic-foundation":
-            self.kef = foundation_modulus(case)
-            self.bound = StabilityBound.foundation(self.kef)
-        else:
-            self.kef = 0.0
-            self.bound = StabilityBound.half_space(self.estar, self.sigma, 2.0 * spacing)
-        self.k = stability_factor(case.material)
-        self.a0 = float(hertz.contact_radius(peak_force_N))
-        self.schedule = AdaptiveSchedule(horizon_Mc, upper_Mc, adaptive)
+    def __init__(self, case: Case, gait: GaitCycle, head: WornSurface, cup: WornSurface):
+        w = case.wear
+        self.case, self.gait = case, gait
+        self.warmup_cycles = w.warmup_cycles if case.run.mode != "quasistatic" else 0
+        self.measured_cycles = case.run.cycles
+        if not w.adaptive_interval:
+            self.n_updates = fixed_updates(case)
+        self.peak_load = gait.peak_force_N()
+        self.solver = SolvedWear(case, head, cup, cells=w.contact_grid_cells,
+                                 solve_every=w.solve_every_rows, peak_force_N=self.peak_load)
+        self.updater = WearUpdater(case, head, cup, w.horizon_Mc, w.update_interval_Mc,
+                                   w.adaptive_interval, self.peak_load)
+        self.updater.schedule.target_amplification = w.min_amplification
+        self.measured = None
+        self.kinematics = None
+        self.last_dynamics_Mc = None
+        self.plan = None
+        self.cycle_wear = None
+        self.refreshed = False
+        #: worn-gap tables built for the dynamics, and the seconds spent on them
+        self.tables_built = 0
+        self.table_build_s = 0.0
+        self.pending: list[tuple[str, str]] = []
 
-    def plan(self, mc_done: float, sliding_m: float, linear_rate: float) -> UpdatePlan:
-        """ΔN for the next update from the measured per-node sliding and the current rate."""
-        if math.isinf(self.schedule.running_in_cycles):
-            self.schedule.running_in_cycles = running_in_time_scale(
-                self.bound.law, self.estar, self.kef, self.a0, self.k, sliding_m)
-        d_mc, g, reason = self.schedule.next(mc_done, self.bound, self.k, sliding_m,
-                                             linear_rate)
-        return UpdatePlan(d_mc, g, reason, sliding_m)
+    def done(self, mc_done: float, update: int) -> bool:
+        return mc_done >= self.case.wear.horizon_Mc - HORIZON_SLACK_MC
 
-    def filtered(self, inc_head: np.ndarray, inc_cup: np.ndarray):
-        """The per-cycle increments after the stabilising filter (volumes kept)."""
-        return self.filters["head"](inc_head), self.filters["cup"](inc_cup)
+    def needs_dynamics(self, mc_done: float) -> bool:
+        """True when this update must re-run the dynamics (first, or geometry moved on)."""
+        if self.measured is None or self.last_dynamics_Mc is None:
+            return True
+        return (mc_done - self.last_dynamics_Mc
+                >= self.case.wear.dynamics_interval_Mc - HORIZON_SLACK_MC)
 
-    def apply(self, inc_head: np.ndarray, inc_cup: np.ndarray, d_mc: float) -> None:
-        """Add ΔN times the (filtered) per-cycle increments to both surfaces."""
-        self.head.add_depth(inc_head * d_mc * CYCLES_PER_MC)
-        self.cup.add_depth(inc_cup * d_mc * CYCLES_PER_MC)
+    def contact_table(self):
+        """The worn-gap force table for the dynamics about to be re-run, or None.
+
+        Calibrated on the solver at the current geometry along the last measured
+        cycle's kinematics (the path the dynamics will retrace within the wear
+        depth); None before the first dynamics run (the unworn surfaces: Hertz is
+        then the solver's law) and for the quasi-static path, which keeps Hertz.
+        """
+        if self.kinematics is None or self.case.run.mode == "quasistatic":
+            return None
+        start = time.perf_counter()
+        table = worn_table(build_table(self.solver, self.kinematics[-1], rows=TABLE_ROWS,
+                                       gradient=False))
+        self.table_build_s += time.perf_counter() - start
+        self.tables_built += 1
+        return table
+
+    def step(self, measured: list | None, mc_done: float) -> Step:
+        """Filtered per-cycle increments of head and cup on the current geometry, and ΔN.
+
+        ``measured``: freshly simulated measured cycles, or None to reuse the last ones.
+        """
+        if measured is not None:
+            self.measured = measured
+            self.kinematics = [CycleKinematics.from_rows(m.rows, self.gait) for m in measured]
+            self.last_dynamics_Mc = mc_done
+            self.refreshed = True
+        dh_head = dh_cup = None
+        rim_head = rim_cup = 0.0       # arrays after the first (there is always one) cycle
+        slide = 0.0
+        for kin in self.kinematics:
+            # each update starts cold: a resumed run repeats an uninterrupted one exactly
+            self.solver._warm = None
+            self.solver._reach = None
+            cw = self.solver.cycle(kin)
+            dh_head = cw.head_dh_m if dh_head is None else dh_head + cw.head_dh_m
+            dh_cup = cw.cup_dh_m if dh_cup is None else dh_cup + cw.cup_dh_m
+            rim_head = rim_head + cw.head_dh_m * cw.head_rim_share
+            rim_cup = rim_cup + cw.cup_dh_m * cw.cup_rim_share
+            slide = max(slide, cw.stats["max_node_sliding_m"])
+        n = len(self.kinematics)
+        self.cycle_wear = cw
+        inc_head, inc_cup = self.updater.filtered(dh_head / n, dh_cup / n)
+        # each node's share of its depth worn on rim rows (WornSurface.rim_depth_m): the
+        # rim part passes the same (linear, volume-keeping) filter, which spreads it to
+        # neighbours the rows themselves never touched
+        rim_inc = self.updater.filtered(rim_head / n, rim_cup / n)
+        share = tuple(
+            np.divide(r, inc, out=np.zeros_like(inc), where=inc > 0.0).clip(0.0, 1.0)
+            for r, inc in zip(rim_inc, (inc_head, inc_cup), strict=True))
+        self.plan = self.updater.plan(mc_done, slide, float(inc_cup.max(initial=0.0)) * 1e12)
+        if not self.case.wear.adaptive_interval:
+            if self.plan.reason:
+                self.pending.append(("update interval", self.plan.reason))
+            self.plan.reason = "fixed"
+        return Step(inc_head, inc_cup, self.plan.interval_Mc, share)
+
+    def history_fields(self) -> dict:
+        """Columns of wear_history.csv that only the solved schedule has."""
+        cw, plan, k = self.cycle_wear, self.plan, self.case.material.cup_wear_factor_m2_per_N
+        rh = self.case.geometry.head_radius_m
+        work = float(np.mean([kin.archard_work_Nm(rh) for kin in self.kinematics]))
+        out = {
+            "interval_Mc": plan.interval_Mc,
+            "amplification_factor": plan.amplification,
+            "interval_reason": plan.reason,
+            "node_sliding_in_contact_mm_per_cycle": plan.sliding_m * 1e3,
+            "archard_volume_rate_mm3_per_Mc": k * work * 1e15,
+            "solved_peak_pressure_MPa": cw.stats["peak_pressure_Pa"] * 1e-6,
+            "rim_peak_pressure_MPa": cw.stats["rim_peak_pressure_Pa"] * 1e-6,
+            # the worn rim: its rounding radius and the length along it the wear spreads over
+            "rim_edge_radius_mm": cw.stats["rim_edge_radius_m"] * 1e3,
+            "rim_worn_length_mm": self.solver.rim_worn_length_m * 1e3,
+            "contact_radius_at_peak_load_mm": cw.stats["contact_radius_at_peak_m"] * 1e3,
+            "elastic_approach_at_peak_load_um": cw.stats["approach_at_peak_m"] * 1e6,
+            "contact_grid_half_width_mm": self.solver.half_width * 1e3,
+            "solves_per_cycle": cw.stats["solves"],
+            "solver_ms_per_call": cw.stats["solve_ms_per_call"],
+            "solver_iterations_mean": cw.stats["mean_iterations"],
+            "dynamics_rerun": int(self.refreshed),
+        }
+        self.refreshed = False
+        return out
+
+    def checks_geometry(self, more: bool) -> bool:
+        """coal checks the geometry where the dynamics was re-run and at the last update."""
+        return self.refreshed or not more
+
+    def centre_at_peak(self) -> np.ndarray:
+        """Head centre [m] that the solver put under the peak load (for the coal check)."""
+        return self.cycle_wear.stats["centre_at_peak_m"]
+
+    def state(self) -> dict:
+        """What a checkpoint after any update must carry to continue exactly (floats are
+        written by JSON's shortest round-trip repr, so they come back bit for bit)."""
+        sched = self.updater.schedule
+        return {"last_interval_Mc": sched._last_Mc, "last_rate": sched._last_rate,
+                "running_in_cycles": sched.running_in_cycles,
+                "half_width_m": self.solver.half_width,
+                "rim_worn_length_m": self.solver.rim_worn_length_m,
+                "last_dynamics_Mc": self.last_dynamics_Mc,
+                "tables_built": self.tables_built, "table_build_s": self.table_build_s}
+
+    def restore(self, state: dict, measured: list) -> None:
+        """Continue from a checkpoint: the schedule's state and the last measured cycles."""
+        sched = self.updater.schedule
+        sched._last_Mc = float(state["last_interval_Mc"])
+        sched._last_rate = None if state["last_rate"] is None else float(state["last_rate"])
+        sched.running_in_cycles = float(state["running_in_cycles"])
+        self.solver.half_width = float(state["half_width_m"])
+        self.solver.rim_worn_length_m = float(state["rim_worn_length_m"])
+        self.last_dynamics_Mc = state["last_dynamics_Mc"]
+        self.tables_built = int(state.get("tables_built", 0))
+        self.table_build_s = float(state.get("table_build_s", 0.0))
+        self.measured = measured
+        self.kinematics = [CycleKinematics.from_rows(m.rows, self.gait) for m in measured]
 
 
-def quasistatic_running_in(case, gait, horizon_Mc: float, upper_Mc: float = 0.5,
-                           samples: int = 250, cells: int = 48, solve_every: int = 1,
-                           adaptive: bool = True, scale: float = 1.0,
-                           surfaces: tuple | None = None) -> list[dict]:
-    """A dynamics-free running-in: gait kinematics, solved pressure, adaptive updates.
-
-    The kinematics come straight from the gait (load direction, |load|, ė = 0:
-    :meth:`hipdyn.wear.solved.CycleKinematics.quasistatic`).  ``scale``
-    multiplies every interval (0.5 halves ΔN: the convergence check).  ``surfaces``:
-    (head, cup) to wear (default: fresh unworn ones).  Returns one
-    dict per update (Mc at its end, ΔN, amplification, linear and volumetric rates
-    of both surfaces, contact radius and peak pressure at the peak load).
-    """
-    from hipdyn.wear.solved import CycleKinematics, SolvedWear
-    from hipdyn.wear.surface import surfaces_for
-
-    head, cup = surfaces if surfaces is not None else surfaces_for(case)
-    kin = CycleKinematics.quasistatic(gait, samples, case.geometry.radial_clearance_m)
-    peak = float(kin.force_N.max())
-    solver = SolvedWear(case, head, cup, cells=cells, solve_every=solve_every,
-                        peak_force_N=peak)
-    updater = WearUpdater(case, head, cup, horizon_Mc, upper_Mc, adaptive, peak)
-    updater.schedule.target_amplification = 1.0 - scale * (1.0 - TARGET_AMPLIFICATION)
-    updater.schedule.rate_tolerance *= scale
-    work = kin.archard_work_Nm(case.geometry.head_radius_m)
-    out, mc = [], 0.0
-    while mc < horizon_Mc - 1e-12:
-        cw = solver.cycle(kin)
-        inc_head, inc_cup = updater.filtered(cw.head_dh_m, cw.cup_dh_m)
-        plan = updater.plan(mc, cw.stats["max_node_sliding_m"], float(inc_cup.max()))
-        if not out:
-            plan.interval_Mc = min(plan.interval_Mc * scale, horizon_Mc) if scale != 1 \
-                else plan.interval_Mc
-            updater.schedule._last_Mc = plan.interval_Mc
-        out.append({
-            "Mc_start": mc, "interval_Mc": plan.interval_Mc,
-            "amplification": plan.amplification, "reason": plan.reason,
-            "linear_rate_cup_um_per_Mc": float(inc_cup.max()) * 1e12,
-            "linear_rate_head_um_per_Mc": float(inc_head.max()) * 1e12,
-            "volumetric_rate_cup_mm3_per_Mc": float(inc_cup @ cup.areas_m2) * 1e15,
-            "volumetric_rate_head_mm3_per_Mc": float(inc_head @ head.areas_m2) * 1e15,
-            "archard_rate_mm3_per_Mc": updater.k * work * 1e15,
-            "contact_radius_mm": cw.stats["contact_radius_at_peak_m"] * 1e3,
-            "peak_pressure_MPa": cw.stats["peak_pressure_Pa"] * 1e-6,
-            "solve_ms_per_call": cw.stats["solve_ms_per_call"], "solves": cw.stats["solves"],
-        })
-        updater.apply(inc_head, inc_cup, plan.interval_Mc)
-        mc += plan.interval_Mc
-        out[-1]["Mc"] = mc
-        out[-1]["linear_wear_cup_um"] = cup.linear_m * 1e6
-        out[-1]["linear_wear_head_um"] = head.linear_m * 1e6
-        out[-1]["volumetric_wear_total_mm3"] = (cup.volume_m3 + head.volume_m3) * 1e9
-    return out
+def schedule_for(case: Case, gait: GaitCycle, head: WornSurface, cup: WornSurface
+                 ) -> WearSchedule:
+    """The schedule a case asks for."""
+    if case.wear.enabled and case.wear_pressure == "solved":
+        return SolvedSchedule(case, gait, head, cup)
+    return FixedSchedule(case, head, cup)

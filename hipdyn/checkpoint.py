@@ -1,0 +1,118 @@
+"""What a wear run carries from one geometry update to the next, and its checkpoint file.
+
+After every update the run writes ``checkpoint.npz``: the update count, the predicted
+Mc, both surfaces' depths (with their rim-edge parts), the history, the counters, the
+schedule's own state, the last update's measured cycles (rows and per-cycle figures,
+which a solved schedule reuses and the summary reads) and the case it belongs to.  A run
+resumed from it continues exactly as the uninterrupted one would.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hipdyn.errors import ResultsError
+from hipdyn.results import jsonable, npz_arrays, open_npz
+from hipdyn.simulate import CycleResult
+
+__all__ = ["RunState", "checkpoint_arrays", "read_checkpoint"]
+
+
+@dataclass
+class RunState:
+    """What a wear run carries from one geometry update to the next."""
+
+    #: geometry updates finished (1-based count: the update just done is ``update``)
+    update: int = 0
+    mc_done: float = 0.0
+    history: list = field(default_factory=list)
+    first_rows: np.ndarray | None = None
+    #: the last update's measured cycles
+    measured: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
+    schedule: dict = field(default_factory=dict)
+    totals: dict = field(default_factory=lambda: {
+        "rhs_evaluations": 0, "steps_accepted": 0, "steps_rejected": 0, "wall_time_s": 0.0,
+        "cycles_simulated": 0, "simulated_time_s": 0.0})
+
+
+def checkpoint_arrays(st: RunState, head, cup, case_toml: str) -> dict[str, np.ndarray]:
+    """The arrays of ``checkpoint.npz`` after an update."""
+    arrays = {
+        "update": np.array(st.update), "mc_done": np.array(st.mc_done),
+        "head_depth_m": head.depth_m, "cup_depth_m": cup.depth_m,
+        "head_rim_depth_m": head.rim_depth_m, "cup_rim_depth_m": cup.rim_depth_m,
+        "history_json": np.array(json.dumps(jsonable(st.history))),
+        "totals_json": np.array(json.dumps(st.totals)),
+        "warnings_json": np.array(json.dumps(st.warnings)),
+        "schedule_json": np.array(json.dumps(jsonable(st.schedule))),
+        "measured_json": np.array(json.dumps([
+            {"stats": jsonable(m.stats), "counters": m.counters, "wall_time_s": m.wall_time_s}
+            for m in st.measured])),
+        "case_toml": np.array(case_toml),
+    }
+    for k, m in enumerate(st.measured):
+        arrays[f"measured_rows_{k}"] = m.rows
+    if st.first_rows is not None:
+        arrays["first_rows"] = st.first_rows
+    return arrays
+
+
+def _cycle_result(info: dict, rows: np.ndarray) -> CycleResult:
+    stats = {k: np.asarray(v) if isinstance(v, list) else v for k, v in info["stats"].items()}
+    return CycleResult(rows=rows, stats=stats, counters=dict(info["counters"]),
+                       wall_time_s=float(info["wall_time_s"]))
+
+
+def read_checkpoint(path: Path, n_head: int, n_cup: int) -> dict:
+    """``checkpoint.npz`` as a dict, checked against the current mesh sizes and for sense.
+
+    Raises
+    ------
+    ResultsError
+        Missing keys, damaged content, other mesh sizes, or depths that are not finite
+        and non-negative (a checkpoint hipdyn would never have written).
+    """
+    keys = ("update", "mc_done", "head_depth_m", "cup_depth_m", "history_json", "totals_json")
+    z = npz_arrays(path, "checkpoint", keys)
+    with open_npz(path, "checkpoint") as f:
+        extra = {k: f[k] for k in f.files if k not in keys}
+    damaged = (f"{path}: the checkpoint is damaged ({{}}); start the run again with "
+               "'hipdyn run --force'")
+    try:
+        measured_info = json.loads(str(extra.get("measured_json", "[]")))
+        out = {"update": int(z["update"]), "mc_done": float(z["mc_done"]),
+               "history": json.loads(str(z["history_json"])),
+               "totals": json.loads(str(z["totals_json"])),
+               "warnings": json.loads(str(extra.get("warnings_json", "[]"))),
+               "schedule": json.loads(str(extra.get("schedule_json", "{}"))),
+               "measured": [_cycle_result(info, np.asarray(extra[f"measured_rows_{k}"]))
+                            for k, info in enumerate(measured_info)],
+               "first_rows": extra.get("first_rows"),
+               "case_toml": str(extra.get("case_toml", ""))}
+        for name in ("head", "cup"):
+            depth = np.asarray(z[f"{name}_depth_m"], dtype=float).copy()
+            rim = np.asarray(extra.get(f"{name}_rim_depth_m", np.zeros(np.shape(depth))),
+                             dtype=float).copy()
+            out[f"{name}_depth_m"], out[f"{name}_rim_depth_m"] = depth, rim
+    except (TypeError, ValueError, KeyError) as exc:
+        raise ResultsError(damaged.format(exc)) from None
+    if not isinstance(out["history"], list) or not isinstance(out["totals"], dict):
+        raise ResultsError(damaged.format("history/totals"))
+    if len(out["head_depth_m"]) != n_head or len(out["cup_depth_m"]) != n_cup:
+        raise ResultsError(
+            f"{path}: the checkpoint's wear fields have {len(out['head_depth_m'])} head and "
+            f"{len(out['cup_depth_m'])} cup nodes, but this case's meshes have {n_head} and "
+            f"{n_cup} (another wear.mesh_level); resume with the case it was written for, or "
+            "start again with --force")
+    for key in ("head_depth_m", "cup_depth_m", "head_rim_depth_m", "cup_rim_depth_m"):
+        values = out[key]
+        if not np.all(np.isfinite(values)) or np.any(values < 0):
+            raise ResultsError(damaged.format(f"{key} holds NaN, inf or negative depths"))
+    if not np.isfinite(out["mc_done"]) or out["mc_done"] < 0:
+        raise ResultsError(damaged.format(f"mc_done = {out['mc_done']}"))
+    return out

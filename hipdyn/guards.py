@@ -1,0 +1,93 @@
+"""Guards on each geometry update: does the dynamics agree with the prescribed motion, the
+load and the worn geometry?  Each returns (kind, text) warnings for the summary, and
+:func:`geometry_check` compares coal's view of the worn cup with the contact's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hipdyn.gait.cycle import GaitCycle
+from hipdyn.units import M_TO_UM
+from hipdyn.wear.solved import CycleKinematics
+
+#: the dynamic sliding may differ from the prescribed motion's by this fraction
+SLIDING_TOLERANCE = 0.05
+#: the peak contact force may exceed the peak load by this factor
+PEAK_FORCE_FACTOR = 1.2
+#: coal's rim overlap beyond the contact-centre penetration that is worth a warning [m]
+RIM_OVERLAP_LIMIT_M = 0.5e-6
+
+
+def add_warnings(warnings: list[str], found: list[tuple[str, str]]) -> None:
+    """Append each (kind, text) whose kind is not yet in ``warnings`` (first occurrence only)."""
+    for kind, text in found:
+        tag = f"[{kind}]"
+        if not any(w.startswith(tag) for w in warnings):
+            warnings.append(f"{tag} {text}")
+
+
+def guard_warnings(measured: list, gait: GaitCycle, head_radius_m: float,
+                   update: int) -> list[tuple[str, str]]:
+    """Speaking guards on one update's measured cycles: sliding and peak force."""
+    out = []
+    peak_load = gait.peak_force_N()
+    for m in measured:
+        kin = CycleKinematics.from_rows(m.rows, gait)
+        s_kin = kin.kinematic_sliding_m(head_radius_m)
+        s_dyn = m.stats["sliding_distance_m"]
+        if s_kin > 0 and abs(s_dyn / s_kin - 1.0) > SLIDING_TOLERANCE:
+            out.append(("sliding", f"update {update}: the contact point slid "
+                       f"{s_dyn * 1e3:.1f} mm in a cycle against {s_kin * 1e3:.1f} mm from the "
+                       "prescribed motion "
+                       f"(more than {SLIDING_TOLERANCE:.0%} apart): the head centre vibrates "
+                       "or the contact point jumps; wear from this cycle is suspect"))
+            break
+    peak = max(m.stats["peak_contact_force_N"] for m in measured)
+    if peak > PEAK_FORCE_FACTOR * peak_load:
+        out.append(("peak force", f"update {update}: peak contact force {peak:.0f} N exceeds "
+                   f"{PEAK_FORCE_FACTOR}× the peak load {peak_load:.0f} N: impacts or a "
+                   "contact law inconsistent with the worn geometry"))
+    return out
+
+
+def rim_overlap_warning(rim_overlap_m: float, update: int) -> list[tuple[str, str]]:
+    """Warning when coal finds the worn cup's rim overlapping the head beyond 0.5 µm."""
+    if rim_overlap_m > RIM_OVERLAP_LIMIT_M:
+        return [("rim overlap", f"update {update}: coal finds the worn cup overlapping the head "
+                f"{rim_overlap_m * 1e6:.2f} µm beyond the contact-centre penetration: the "
+                "head sits in a dimple narrower than itself (the worn geometry the contact "
+                "law assumes is not the one the meshes show)")]
+    return []
+
+
+def geometry_check(case, cup, centre_m: np.ndarray, update: int, warnings: list[str]) -> dict:
+    """coal on the worn cup mesh against the analytic worn-cup depth at head centre ``e``.
+
+    An independent check of the geometry the contact uses.  Unworn, coal's deepest
+    overlap of the head sphere with the cup mesh equals the point-wise depth
+    ``|e| − c − h_cup(n)`` within the mesh's chord sag (reported alongside).  Worn, any
+    excess beyond that and the sag is the cup's rim overlapping the head: a dimple
+    narrower than the head.  An excess above :data:`RIM_OVERLAP_LIMIT_M` is a warning.
+    """
+    from hipdyn.contact.proximity import CupProximity
+    from hipdyn.wear.lookup import depth_lookup
+
+    e = centre_m
+    n = e / np.linalg.norm(e)
+    h_cup = depth_lookup(cup.derived()["grid"], *n)
+    analytic = np.linalg.norm(e) - case.geometry.radial_clearance_m - h_cup
+    prox = CupProximity(cup, case.geometry.head_radius_m)
+    depth, _ = prox.penetration(e)
+    sag = prox.max_sag()
+    rim = max(depth - max(analytic, 0.0) - sag, 0.0)
+    add_warnings(warnings, rim_overlap_warning(rim, update))
+    return {"coal_max_overlap_um": depth * M_TO_UM,
+            "analytic_cup_penetration_um": analytic * M_TO_UM,
+            "cup_mesh_sag_um": sag * M_TO_UM,
+            "rim_overlap_um": rim * M_TO_UM}
+
+
+#: the columns of :func:`geometry_check` when coal is skipped on an update
+NO_GEOMETRY_CHECK = {"coal_max_overlap_um": np.nan, "analytic_cup_penetration_um": np.nan,
+                     "cup_mesh_sag_um": np.nan, "rim_overlap_um": np.nan}

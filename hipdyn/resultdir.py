@@ -1,0 +1,487 @@
+"""A result directory as one run writes it: every file name, its writer, and the rules.
+
+Layout of ``DIR`` (one run of ``hipdyn run``; docs/architecture.md)::
+
+    DIR/case.toml            fully resolved inputs (SI keys); `hipdyn run DIR/case.toml` reruns it
+    DIR/gait.npz             the exact gait samples (float64) the run used
+    DIR/gait.csv             the same as a hipdyn gait CSV when the gait came from files
+    DIR/status.json          {"state": "running" | "complete" | "failed", "update", ...}
+    DIR/summary.json         scalar results, units in the key names
+    DIR/timeseries.parquet   one row per output time of the first and last measured cycles
+    DIR/wear_history.csv     cumulative wear after each geometry update
+    DIR/wear_<s>.npz|.vtp|.ply|.pvd   the wear fields of head and cup (wear runs)
+    DIR/vtk/wear_<s>_uNNNN.vtp        the field after update NNNN (listed by the .pvd)
+    DIR/checkpoint.npz       state to resume a wear run (removed when complete)
+    DIR/.hipdyn-manifest.json  every file above that this run wrote, with its SHA-256
+    DIR/.hipdyn.lock         held by the process writing DIR (its pid inside)
+
+The rules:
+
+* a user's files are never deleted or overwritten.  hipdyn deletes or replaces only a
+  file it can *prove* it wrote: one listed in the directory's manifest whose content
+  still hashes to what hipdyn recorded (a user who edits ``case.toml`` makes it theirs
+  again).  A new run into a folder that holds, under a name the run would write, a file
+  hipdyn cannot prove is refused with one line naming it, ``--force`` or not; the
+  clean-up of temporaries removes only names with hipdyn's own mark
+  (:data:`hipdyn.atomic.TEMPORARY_MARK`);
+* every file is written atomically (:mod:`hipdyn.atomic`) and then entered in the
+  manifest, so a killed run never leaves a truncated file;
+* one writer at a time (:class:`DirectoryLock`);
+* a folder holding a run is refused unless ``force``, which deletes that run's proven
+  files first, so a directory never mixes two runs.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import json
+import logging
+import os
+from pathlib import Path
+
+import numpy as np
+
+from hipdyn.atomic import (
+    make_folder,
+    remove_stale_temporaries,
+    write_bytes_atomic,
+    write_text_atomic,
+)
+from hipdyn.dirlock import DirectoryLock
+from hipdyn.errors import HipdynError, ResultsError
+from hipdyn.results import (
+    CASE_FILE,
+    CHECKPOINT_FILE,
+    GAIT_CSV_FILE,
+    GAIT_NPZ_FILE,
+    HISTORY_FILE,
+    MANIFEST_FILE,
+    STATE_FAILED,
+    STATUS_FILE,
+    SUMMARY_FILE,
+    TIMESERIES_FILE,
+    VTK_DIR,
+    jsonable,
+    read_json_object,
+    read_state,
+)
+from hipdyn.units import M_TO_UM
+
+__all__ = ["Manifest", "ResultDir", "check_out_path", "write_json_atomic", "write_npz_atomic",
+           "write_parquet_atomic"]
+
+log = logging.getLogger("hipdyn")
+
+#: files whose presence means the directory holds (or held) a run
+_RUN_MARKERS = (CASE_FILE, STATUS_FILE, SUMMARY_FILE, CHECKPOINT_FILE, MANIFEST_FILE)
+#: the names a run writes at the top of its directory (the wear fields' below)
+_TOP_FILES = (CASE_FILE, GAIT_NPZ_FILE, GAIT_CSV_FILE, STATUS_FILE, SUMMARY_FILE,
+              TIMESERIES_FILE, HISTORY_FILE, CHECKPOINT_FILE,
+              *(f"wear_{s}.{ext}" for s in ("head", "cup") for ext in ("npz", "ply", "vtp", "pvd")))
+
+
+# ---- plain atomic writers -----------------------------------------------------------
+
+def write_json_atomic(path: str | Path, data: dict) -> Path:
+    return write_text_atomic(path, json.dumps(jsonable(data), indent=2) + "\n")
+
+
+def write_parquet_atomic(path: str | Path, frame) -> Path:
+    buf = io.BytesIO()
+    frame.to_parquet(buf, index=False)
+    return write_bytes_atomic(path, buf.getvalue())
+
+
+def write_npz_atomic(path: str | Path, **arrays) -> Path:
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    return write_bytes_atomic(path, buf.getvalue())
+
+
+def check_out_path(out: str | Path, option: str = "--out") -> Path:
+    """The result directory ``out`` as a Path, refusing an empty name or a file."""
+    if not str(out).strip():
+        raise ResultsError(f"{option} '': empty directory name; name the result directory, "
+                           "e.g. --out hipdyn-results")
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise ResultsError(f"{option} {path}: a file of that name exists; a result directory "
+                           "is a folder: choose another name")
+    return path
+
+
+# ---- what hipdyn wrote -------------------------------------------------------------------
+
+def _sha256(path: Path) -> str | None:
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+    except OSError:
+        return None
+    return h.hexdigest()
+
+
+class Manifest:
+    """The files hipdyn wrote in one folder (``.hipdyn-manifest.json``), each with its SHA-256.
+
+    A file is hipdyn's (:meth:`proves`) only while it is listed and its content is what
+    hipdyn wrote; a damaged or missing manifest proves nothing, so nothing is deleted.
+    """
+
+    def __init__(self, folder: Path):
+        self.folder = Path(folder)
+        self.path = self.folder / MANIFEST_FILE
+        self.files: dict[str, str] = {}
+        if self.path.is_file():
+            try:
+                data = read_json_object(self.path, "file manifest")
+                files = data.get("files", {})
+                if isinstance(files, dict):
+                    self.files = {str(k): str(v) for k, v in files.items()}
+            except ResultsError as exc:
+                log.warning("%s; hipdyn will delete none of the files it lists", exc)
+
+    def record(self, *paths: Path) -> None:
+        """Enter files just written (paths inside the folder) and save the manifest."""
+        for path in paths:
+            digest = _sha256(path)
+            if digest is not None:
+                self.files[path.relative_to(self.folder).as_posix()] = digest
+        self._save()
+
+    def forget(self, rel: str) -> None:
+        self.files.pop(rel, None)
+
+    def proves(self, rel: str) -> bool:
+        """True when ``folder/rel`` is a file hipdyn wrote and nobody changed since."""
+        digest = self.files.get(rel)
+        path = self.folder / rel
+        return digest is not None and path.is_file() and not path.is_symlink() \
+            and _sha256(path) == digest
+
+    def delete_own(self, prefix: str = "") -> list[str]:
+        """Delete every listed file (under ``prefix``) that hipdyn can prove; return the rest.
+
+        Returns
+        -------
+        list of str
+            Listed files that exist but changed since hipdyn wrote them (left in place).
+        """
+        kept = []
+        for rel in sorted(self.files):
+            if not rel.startswith(prefix):
+                continue
+            path = self.folder / rel
+            if self.proves(rel):
+                try:
+                    path.unlink()
+                except OSError as exc:
+                    raise ResultsError(f"{path}: cannot remove the previous run's file "
+                                       f"({exc.strerror or exc})") from None
+                self.forget(rel)
+            elif path.exists():
+                kept.append(rel)
+            else:
+                self.forget(rel)
+        self._save()
+        return kept
+
+    def _save(self) -> None:
+        write_json_atomic(self.path, {"written_by": "hipdyn", "files": self.files})
+
+
+# ---- the directory of one run ---------------------------------------------------------------
+
+class ResultDir:
+    """The result directory of one run: its files, their writers, and who may delete them.
+
+    Parameters
+    ----------
+    path : path-like
+        The folder (created by :meth:`open_new` / checked by :meth:`open_resume`).
+    """
+
+    def __init__(self, path: str | Path, option: str = "--out"):
+        self.path = check_out_path(path, option)
+        self._lock: DirectoryLock | None = None
+        self.manifest: Manifest | None = None
+
+    def __truediv__(self, name: str) -> Path:
+        return self.path / name
+
+    def __str__(self) -> str:
+        return str(self.path)
+
+    # -- opening ------------------------------------------------------------------------
+
+    def open_new(self, *, force: bool = False) -> ResultDir:
+        """Create and lock the folder for a new run.
+
+        Refuses a folder holding a run unless ``force`` (which deletes that run's proven
+        files), and always refuses one holding a file the run would overwrite that hipdyn
+        cannot prove it wrote.
+
+        Raises
+        ------
+        ResultsError
+            One line naming the folder or file and what to do.
+        """
+        make_folder(self.path, ResultsError, "result directory")
+        self._acquire()
+        try:
+            self.manifest = Manifest(self.path)
+            if self.holds_run():
+                if not force:
+                    raise ResultsError(
+                        f"{self.path}: already holds a hipdyn run (state: "
+                        f"{self.state_word()}); choose another --out, continue it with "
+                        "'hipdyn run --resume DIR', or add --force to replace it")
+                self.manifest.delete_own()
+                self._remove_empty_vtk()
+            self._refuse_foreign()
+            self._remove_temporaries()
+        except BaseException:
+            self.release()
+            raise
+        return self
+
+    def open_resume(self) -> ResultDir:
+        """Lock an existing run's folder to continue it."""
+        if not self.path.is_dir():
+            raise ResultsError(f"{self.path}: no such result directory to resume")
+        self._acquire()
+        try:
+            self.manifest = Manifest(self.path)
+            # the inputs are read, not written; every other file a run writes must be ours
+            self._refuse_foreign(skip=(CASE_FILE, GAIT_NPZ_FILE, GAIT_CSV_FILE))
+            self._remove_temporaries()
+        except BaseException:
+            self.release()
+            raise
+        return self
+
+    def release(self) -> None:
+        if self._lock is not None:
+            self._lock.release()
+            self._lock = None
+
+    def _acquire(self) -> None:
+        self._lock = DirectoryLock(self.path).acquire()
+
+    def holds_run(self) -> bool:
+        """True when the folder holds (part of) a hipdyn run: its manifest lists a file
+        that is there, or an older hipdyn's status.json is."""
+        if self.manifest is not None and any((self.path / rel).exists()
+                                             for rel in self.manifest.files):
+            return True
+        status = self.path / STATUS_FILE
+        if not status.is_file():
+            return False
+        try:
+            return read_state(self.path).get("state") != "unknown"
+        except ResultsError:
+            return False  # not hipdyn's status file: _refuse_foreign names it
+
+    def _refuse_foreign(self, skip: tuple[str, ...] = ()) -> None:
+        """Refuse when a file the run will write exists and is not provably hipdyn's."""
+        names = [n for n in _TOP_FILES if n not in skip]
+        vtk = self.path / VTK_DIR
+        if vtk.is_dir():
+            names += [f"{VTK_DIR}/{p.name}" for p in sorted(vtk.glob("wear_*_u*.vtp"))]
+        for rel in names:
+            path = self.path / rel
+            if not (path.exists() or path.is_symlink()):
+                continue
+            if not self.manifest.proves(rel):
+                raise ResultsError(
+                    f"{path}: a file hipdyn did not write (or that was changed since) is "
+                    "where this run would write its own; hipdyn never overwrites a user's "
+                    "file: move it away or choose another --out")
+        if vtk.exists() and not vtk.is_dir():
+            raise ResultsError(f"{vtk}: a file where the run writes its folder of ParaView "
+                               "snapshots; move it away or choose another --out")
+
+    def _remove_temporaries(self) -> None:
+        # only names with hipdyn's mark: a user's own "*.tmp" files stay
+        remove_stale_temporaries(self.path)
+        if (self.path / VTK_DIR).is_dir():
+            remove_stale_temporaries(self.path / VTK_DIR)
+
+    def _remove_empty_vtk(self) -> None:
+        with contextlib.suppress(OSError):
+            (self.path / VTK_DIR).rmdir()  # only if nothing else is in it
+
+    def clean_snapshots(self, after_update: int = 0) -> None:
+        """Delete hipdyn's own per-update snapshots of updates after ``after_update``
+        (a resumed run writes them again); any other file in ``vtk/`` stays."""
+        for rel in list(self.manifest.files):
+            if not rel.startswith(f"{VTK_DIR}/"):
+                continue
+            try:
+                update = int(Path(rel).stem.rsplit("_u", 1)[1])
+            except (IndexError, ValueError):
+                continue
+            if update > after_update and self.manifest.proves(rel):
+                (self.path / rel).unlink()
+                self.manifest.forget(rel)
+        self.manifest.record()
+
+    # -- writing ------------------------------------------------------------------------
+
+    def _written(self, path: Path) -> Path:
+        if self.manifest is None:
+            self.manifest = Manifest(self.path)
+        self.manifest.record(path)
+        return path
+
+    def write_text(self, name: str, /, text: str) -> Path:
+        return self._written(write_text_atomic(self.path / name, text))
+
+    def write_json(self, name: str, /, data: dict) -> Path:
+        return self._written(write_json_atomic(self.path / name, data))
+
+    def write_parquet(self, name: str, /, frame) -> Path:
+        return self._written(write_parquet_atomic(self.path / name, frame))
+
+    def write_npz(self, name: str, /, **arrays) -> Path:
+        return self._written(write_npz_atomic(self.path / name, **arrays))
+
+    def set_state(self, state: str, **info) -> None:
+        """Mark the run's state (``running``, ``complete`` or ``failed``) in status.json."""
+        self.write_json(STATUS_FILE, {"state": state, "pid": os.getpid(), **info})
+
+    def state_word(self) -> str:
+        """The state word of status.json; "damaged" or "unknown" instead of raising."""
+        try:
+            return str(read_state(self.path).get("state"))
+        except ResultsError:
+            return "damaged status.json"
+
+    def mark_failed(self, error: str, **info) -> None:
+        """Record a failure; on a full disk overwrite status.json in place rather than lose it.
+
+        An atomic rewrite needs free blocks for its temporary; the status file itself is
+        small and already allocated, so a shorter text written over it still fits.
+        """
+        try:
+            self.set_state(STATE_FAILED, error=error, **info)
+            return
+        except HipdynError as exc:
+            log.warning("%s: could not record the failure atomically (%s)", self.path, exc)
+        text = json.dumps({"state": STATE_FAILED, "error": error[:120]}).encode()
+        try:
+            with open(self.path / STATUS_FILE, "r+b") as fh:
+                fh.write(text)
+                fh.truncate(len(text))
+        except OSError as exc:
+            log.warning("%s: could not record the failure (%s)", self.path, exc)
+        else:
+            self.manifest.forget(STATUS_FILE)  # its digest is gone; a user cannot tell
+
+    def remove_checkpoint(self) -> None:
+        if self.manifest.proves(CHECKPOINT_FILE):
+            (self.path / CHECKPOINT_FILE).unlink()
+            self.manifest.forget(CHECKPOINT_FILE)
+            self.manifest.record()
+
+    def write_wear_field(self, surf, mc: float, *, update: int | None = None) -> None:
+        """Write one surface's wear field: ``.npz``, ``.ply``, ``.vtp`` and the ``.pvd`` entry.
+
+        Parameters
+        ----------
+        surf : WornSurface
+            Its ``depth_m`` is the accumulated depth after ``mc`` Mc.
+        mc : float
+            Millions of cycles predicted so far (> 0).
+        update : int, optional
+            Geometry update number (1-based): write ``vtk/wear_<name>_u<update>.vtp``
+            and add it to ``wear_<name>.pvd``.  None: the final field only.
+        """
+        from hipdyn.mesh import write_ply
+        from hipdyn.vtkxml import write_pvd, write_vtp
+
+        out = self.path
+        verts = surf.unworn_vertices_m()
+        rate = surf.depth_m / mc
+        arrays = {"wear_depth_um": surf.depth_m * M_TO_UM, "wear_rate_um_per_Mc": rate * M_TO_UM,
+                  "node_area_mm2": surf.areas_m2 * 1e6}
+        if update is not None:
+            rel = f"{VTK_DIR}/wear_{surf.name}_u{update:04d}.vtp"
+            write_vtp(out / rel, verts * 1e3, surf.faces, arrays)
+            pvd = out / f"wear_{surf.name}.pvd"
+            entries = [(t, f) for t, f in _pvd_entries(pvd)
+                       if f != rel and self.manifest.proves(f)]
+            write_pvd(pvd, [*entries, (mc, rel)])
+            self.manifest.record(out / rel, pvd)
+            return
+        self.write_npz(f"wear_{surf.name}.npz", directions=surf.directions,
+                       vertices_m=verts, faces=surf.faces, areas_m2=surf.areas_m2,
+                       depth_m=surf.depth_m, rate_m_per_Mc=rate,
+                       radius_m=np.array(surf.radius_m), frame=np.array(surf.frame))
+        ply = write_ply(out / f"wear_{surf.name}.ply", verts * 1e3, surf.faces,
+                        {"wear_depth_um": arrays["wear_depth_um"],
+                         "wear_rate_um_per_Mc": arrays["wear_rate_um_per_Mc"]})
+        vtp = write_vtp(out / f"wear_{surf.name}.vtp", verts * 1e3, surf.faces, arrays)
+        self.manifest.record(Path(ply or out / f"wear_{surf.name}.ply"), Path(vtp))
+
+    # -- the gait and the checkpoint -------------------------------------------------------
+
+    def save_gait(self, gait) -> None:
+        """The exact gait samples of a run (float64), so a resumed run uses the same cycle."""
+        self.write_npz(GAIT_NPZ_FILE, **gait_arrays(gait))
+
+    def write_gait_csv(self, gait) -> None:
+        self.write_text(GAIT_CSV_FILE, gait_csv_text(gait))
+
+    def write_checkpoint(self, arrays: dict) -> None:
+        self.write_npz(CHECKPOINT_FILE, **arrays)
+
+
+def gait_arrays(gait) -> dict[str, np.ndarray]:
+    """A gait's samples and metadata as the arrays of ``gait.npz``."""
+    return dict(time_s=gait.time_s, angles_rad=gait.angles_rad, force_N=gait.force_N,
+                period_s=np.array(gait.period_s), force_frame=np.array(gait.force_frame),
+                name=np.array(gait.name), source=np.array(gait.source),
+                body_mass_kg=np.array(np.nan if gait.body_mass_kg is None
+                                      else gait.body_mass_kg),
+                grid_points=np.array(gait.grid_points))
+
+
+def _pvd_entries(path: Path) -> list[tuple[float, str]]:
+    from xml.etree.ElementTree import ParseError
+
+    from hipdyn.vtkxml import read_pvd
+
+    if not path.is_file():
+        return []
+    try:
+        return read_pvd(path)
+    except (OSError, ParseError, TypeError, ValueError):
+        return []  # rebuilt from the updates that follow
+
+
+def gait_csv_text(gait) -> str:
+    """The gait as a hipdyn gait CSV (radians, newtons, 17 significant digits: exact).
+
+    ``case.toml`` points at it (``gait.file``) when the gait came from files, so
+    ``hipdyn run DIR/case.toml`` reruns the same cycle.
+    """
+    from hipdyn.gait.cycle import ANGLE_NAMES
+
+    def one_line(text) -> str:
+        return " ".join(str(text).split())
+
+    head = ["# hipdyn gait cycle saved with a run, CSV schema in docs/gait_input.md",
+            f"# name: {one_line(gait.name)}", f"# source: {one_line(gait.source)}",
+            f"# force_frame: {gait.force_frame}", f"# period_s: {gait.period_s!r}"]
+    if gait.body_mass_kg is not None:
+        head.append(f"# body_mass_kg: {gait.body_mass_kg!r}")
+    head.append(",".join(["time [s]", *(f"{a} [rad]" for a in ANGLE_NAMES), "Fx [N]", "Fy [N]",
+                          "Fz [N]"]))
+    rows = np.column_stack([gait.time_s, gait.angles_rad, gait.force_N])
+    body = [",".join(repr(float(v)) for v in row) for row in rows]
+    return "\n".join(head + body) + "\n"
