@@ -1,0 +1,175 @@
+"""A user's files survive every way hipdyn writes or cleans a folder.
+
+hipdyn deletes or overwrites only files it can prove it wrote (its manifest, with each
+file's SHA-256); these tests plant a user's files in every folder a run writes (the
+result directory, its ``vtk/``, a protocol's folder) and check that ``--force``, resume,
+the clean-up of temporaries and a refused run all leave them byte for byte.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hipdyn.checkpoint import RunState, checkpoint_arrays, read_checkpoint
+from hipdyn.errors import ResultsError
+from hipdyn.gait import iso14242_1
+from hipdyn.params import Case
+from hipdyn.resultdir import Manifest, ResultDir, gait_csv_text, write_npz_atomic
+from hipdyn.results import MANIFEST_FILE
+
+
+def hipdyn(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "hipdyn.cli", *map(str, args)],
+                          capture_output=True, text=True, timeout=600, **kw)
+
+
+def _plant(folder: Path) -> dict[Path, bytes]:
+    """A user's own files, among them names like hipdyn's temporaries and outputs."""
+    folder.mkdir(parents=True, exist_ok=True)
+    files = {folder / "notes.txt": b"my notes",
+             folder / ".notes.draft.tmp": b"draft",
+             folder / ".summary.json.abc.tmp.json": b"mine too",
+             folder / "wear_cup.csv": b"my export"}
+    for path, data in files.items():
+        path.write_bytes(data)
+    return files
+
+
+def _intact(files: dict[Path, bytes]) -> None:
+    for path, data in files.items():
+        assert path.is_file(), f"{path} was deleted"
+        assert path.read_bytes() == data, f"{path} was overwritten"
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory) -> Path:
+    """A cheap case file: Hertz pressure, coarse mesh, no friction."""
+    case = Case().replace(friction={"law": "none"}, wear={"mesh_level": 4, "pressure": "hertz"})
+    path = tmp_path_factory.mktemp("case") / "small.toml"
+    path.write_text(case.to_toml())
+    return path
+
+
+@pytest.fixture(scope="module")
+def wear_run(small, tmp_path_factory) -> Path:
+    """A complete two-update wear run (seconds)."""
+    out = tmp_path_factory.mktemp("user") / "run"
+    proc = hipdyn("run", small, "--mc", "0.5", "--update-every", "0.25", "--out", out,
+                  "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    return out
+
+
+def test_inputs_in_the_output_folder_are_never_replaced(tmp_path):
+    """`hipdyn run proj/case.toml --gait proj/gait.csv --out proj --force` once deleted
+    gait.csv and replaced case.toml: a bare case.toml made the folder count as a run."""
+    proj = tmp_path / "proj"
+    proj.mkdir()
+    case_text = Case().replace(wear={"enabled": False}).to_toml()
+    (proj / "case.toml").write_text(case_text)
+    (proj / "gait.csv").write_text(gait_csv_text(iso14242_1()))
+    files = {p: p.read_bytes() for p in proj.iterdir()}
+    for extra in ((), ("--force",)):
+        proc = hipdyn("run", proj / "case.toml", "--gait", proj / "gait.csv", "--out", proj,
+                      "--cycles", "1", "--quiet", *extra)
+        assert proc.returncode == 2, proc.stderr
+        assert "case.toml" in proc.stderr and "did not write" in proc.stderr
+        assert proc.stderr.strip().count("\n") == 0 and "Traceback" not in proc.stderr
+        _intact(files)
+    assert sorted(p.name for p in proj.iterdir()) == ["case.toml", "gait.csv"]
+
+
+def test_user_files_survive_a_run_force_and_resume(small, wear_run, tmp_path):
+    out = tmp_path / "run"
+    shutil.copytree(wear_run, out)
+    top = _plant(out)
+    vtk = _plant(out / "vtk")
+    # a refused run and a forced one
+    proc = hipdyn("run", small, "--mc", "0.5", "--update-every", "0.25", "--out", out,
+                  "--quiet")
+    assert proc.returncode == 2 and "already holds a hipdyn run" in proc.stderr
+    proc = hipdyn("run", small, "--mc", "0.5", "--update-every", "0.25", "--out", out,
+                  "--quiet", "--force")
+    assert proc.returncode == 0, proc.stderr
+    _intact(top | vtk)
+    assert (out / "summary.json").is_file() and (out / "vtk" / "wear_cup_u0001.vtp").is_file()
+    # killed before its first checkpoint: the resume cleans only hipdyn's snapshots
+    (out / "summary.json").unlink()
+    ResultDir(out).set_state("running", update=0)
+    proc = hipdyn("run", "--resume", out, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    _intact(top | vtk)
+    # a run whose own file the user edited is theirs again: --force keeps it and refuses
+    (out / "case.toml").write_text((out / "case.toml").read_text() + "# my edit\n")
+    edited = {out / "case.toml": (out / "case.toml").read_bytes()}
+    proc = hipdyn("run", small, "--out", out, "--quiet", "--force")
+    assert proc.returncode == 2 and "case.toml" in proc.stderr, proc.stderr
+    _intact(top | vtk | edited)
+
+
+def test_a_fresh_folder_keeps_files_named_like_temporaries(small, tmp_path):
+    out = tmp_path / "fresh"
+    files = _plant(out)
+    proc = hipdyn("run", small, "--no-wear", "--cycles", "1", "--out", out, "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    _intact(files)
+    assert not [p for p in out.iterdir() if "hipdyn-tmp" in p.name]
+
+
+def test_a_protocol_keeps_the_result_directory_rules(wear_run, tmp_path):
+    out = tmp_path / "run"
+    shutil.copytree(wear_run, out)
+    files = _plant(out)
+    summary = (out / "summary.json").read_bytes()
+    proto = tmp_path / "proto.toml"
+    proto.write_text('[protocol]\nname = "p"\nyears = 0.05\nupdates_per_year = 20\n'
+                     'cycles_per_year = 1e6\n[wear]\nmesh_level = 4\npressure = "hertz"\n'
+                     '[friction]\nlaw = "none"\n[[activities]]\nname = "walking"\n'
+                     'gait = "iso14242-1"\nfraction = 1.0\n')
+    proc = hipdyn("run", proto, "--out", out, "--quiet")
+    assert proc.returncode == 2 and "already holds a hipdyn run" in proc.stderr, proc.stderr
+    assert (out / "summary.json").read_bytes() == summary, "a refused protocol touches nothing"
+    for option in (("--microseparation", "0.5"), ("--no-wear",), ("--mode", "quasistatic")):
+        proc = hipdyn("run", proto, *option, "--out", tmp_path / "p2", "--quiet")
+        assert proc.returncode == 2 and option[0] in proc.stderr, proc.stderr
+    proc = hipdyn("run", proto, "--out", out, "--quiet", "--force")
+    assert proc.returncode == 0, proc.stderr
+    _intact(files)
+    import json
+
+    state = json.loads((out / "status.json").read_text())
+    assert state["state"] == "complete" and state["protocol"] is True
+    assert not (out / "wear_history.csv").exists(), "the earlier run's files are gone"
+
+
+def test_manifest_proves_only_unchanged_files(tmp_path):
+    d = ResultDir(tmp_path)
+    d.write_text("case.toml", "a = 1\n")
+    m = Manifest(tmp_path)
+    assert m.proves("case.toml")
+    (tmp_path / "case.toml").write_text("a = 2\n")
+    assert not Manifest(tmp_path).proves("case.toml")
+    (tmp_path / MANIFEST_FILE).write_text("{ damaged")
+    assert Manifest(tmp_path).files == {}
+    assert Manifest(tmp_path).delete_own() == []
+    assert (tmp_path / "case.toml").is_file()
+
+
+def test_a_checkpoint_with_nan_depths_is_refused(tmp_path):
+    class Surface:
+        def __init__(self, depth):
+            self.depth_m, self.rim_depth_m = depth, np.zeros_like(depth)
+
+    good = np.linspace(0, 1e-6, 5)
+    for bad in (np.array([0, np.nan, 0, 0, 0.0]), np.array([0, -1e-6, 0, 0, 0.0])):
+        arrays = checkpoint_arrays(RunState(update=1, mc_done=0.1), Surface(good),
+                                   Surface(bad), "")
+        write_npz_atomic(tmp_path / "c.npz", **arrays)
+        with pytest.raises(ResultsError, match="cup_depth_m holds NaN"):
+            read_checkpoint(tmp_path / "c.npz", 5, 5)
