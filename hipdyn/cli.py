@@ -321,9 +321,11 @@ def main(argv: list[str] | None = None) -> int:
               "please report it", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
-        print("hipdyn: interrupted; partial results are kept and flagged in the result "
-              "directory (resume with 'hipdyn run --resume DIR', or rerun the same 'hipdyn "
-              "sweep' command, which skips finished cases)", file=sys.stderr)
+        advice = {"run": "resume it with 'hipdyn run --resume DIR'",
+                  "sweep": "rerun the same 'hipdyn sweep' command, which skips finished cases"}
+        print("hipdyn: interrupted; partial results are kept and flagged as such in the result "
+              f"directory ({advice.get(args.command, 'run the command again')})",
+              file=sys.stderr)
         return 130
 
 

@@ -166,6 +166,12 @@ def protocol_from_dict(data: dict[str, Any], where: str = "protocol",
                             "give every activity its own name")
         names.add(activity.name)
         activities.append(activity)
+    shares = sum(float(a.get("fraction", 0.0)) for a in acts if isinstance(a, dict)
+                 and isinstance(a.get("fraction"), (int, float)))
+    if shares > 1.0 + 1e-9:
+        raise CaseError(f"{where}: the activities' fractions add up to {shares:.4g} of "
+                        "protocol.cycles_per_year; shares of one total cannot exceed 1 — lower "
+                        "them, or give an activity its own cycles_per_year")
     proto = Protocol(case, tuple(activities), years, per_year,
                      Path(root) if root is not None else None,
                      str(head.get("name", "protocol")))
@@ -213,6 +219,10 @@ def _activity(raw: dict, k: int, where: str, total: float | None) -> Activity:
     # an activity's 'name' is its label; a built-in gait is named by 'gait'
     gait = {k: v for k, v in raw.items() if k in gait_keys and k != "name"}
     spec = raw.get("gait")
+    inputs = [k for k in ("gait", "file", "angles", "forces") if raw.get(k) not in (None, "")]
+    if "gait" in inputs and len(inputs) > 1:
+        raise CaseError(f"{label}: both {' and '.join(inputs)}: one gait input per activity; "
+                        "keep gait = NAME for a built-in cycle or file/angles/forces for files")
     if spec is not None:
         if not isinstance(spec, str):
             raise CaseError(f"{label}: gait = {spec!r}: expected a built-in name or a CSV path")
@@ -388,6 +398,7 @@ def print_summary(summary: dict, out: str | Path) -> None:
     print(f"  volumetric wear, total   {summary['volumetric_wear_total_mm3_per_year']:10.4f} "
           "mm³/year")
     print(f"  linear wear, cup         {summary['linear_wear_cup_um_per_year']:10.4f} µm/year")
+    print(f"  linear wear, head        {summary['linear_wear_head_um_per_year']:10.4f} µm/year")
     for name, a in summary["activities"].items():
         print(f"  {name:<24} {a['volumetric_wear_total_mm3_per_year']:10.4f} mm³/year "
               f"({a['cycles_per_year']:.3g} cycles/year, {100 * a['share_of_wear']:.1f} %)")

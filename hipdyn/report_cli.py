@@ -79,7 +79,8 @@ def cmd_sweep(args) -> int:
             print(f"  {sc.name}{note}")
         return 0
     result = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler,
-                       progress=not args.quiet and sys.stderr.isatty(), plots=not args.no_plots)
+                       progress=None if args.quiet else ("bar" if sys.stderr.isatty() else "lines"),
+                       plots=not args.no_plots)
     if args.quiet:
         if result.n_failed:
             print(f"hipdyn: sweep {sweep.name}: {result.n_failed} of {len(result.table)} cases "

@@ -211,15 +211,16 @@ def load_wear_field(path: str | Path) -> WearField:
 def check_complete(path: Path, state: dict) -> None:
     """Refuse a directory whose run is still going, was interrupted or failed."""
     word = state.get("state")
+    # "after update 3 of 17", or "after update 3" when ΔN is chosen as the run goes
+    where = f"after update {state.get('update', '?')}" + (
+        f" of {state['updates']}" if state.get("updates") else "")
     if word == STATE_RUNNING:
         if is_locked(path):
             holder = holder_text(path / LOCK_FILE)
-            raise ResultsError(f"{path}: the run is still in progress ({holder}, update "
-                               f"{state.get('update', '?')} of {state.get('updates', '?')}); "
+            raise ResultsError(f"{path}: the run is still in progress ({holder}, {where}); "
                                "wait for it to finish")
-        raise ResultsError(f"{path}: the run was interrupted (update {state.get('update', '?')} "
-                           f"of {state.get('updates', '?')}); finish it with 'hipdyn run "
-                           f"--resume {path}'")
+        raise ResultsError(f"{path}: the run was interrupted ({where}); finish it with "
+                           f"'hipdyn run --resume {path}'")
     if word == STATE_FAILED:
         raise ResultsError(f"{path}: the run failed ({state.get('error', 'no reason given')}); "
                            "its files are partial — fix the input and run it again")

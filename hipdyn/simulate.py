@@ -19,7 +19,9 @@ new one after each geometry update (the runner does).
 from __future__ import annotations
 
 import dataclasses
+import logging
 import math
+import threading
 import time
 from dataclasses import dataclass
 
@@ -87,6 +89,10 @@ class CycleResult:
     cup_dh_m: np.ndarray | None = None
 
 
+log = logging.getLogger("hipdyn")
+#: a kernel compile (or cache load) taking longer than this is announced [s]
+COMPILE_NOTICE_S = 3.0
+
 # context types whose hot loop this process has compiled or loaded, and the time spent
 _COMPILED: dict = {"types": set(), "seconds": 0.0}
 
@@ -113,9 +119,19 @@ def compile_kernels(sim: Simulation | None = None) -> float:
     if key in _COMPILED["types"]:
         return 0.0
     counters = np.zeros(3, dtype=np.int64)
-    integrate_head(ctx, 0.0, sim.y.copy(), np.array([1e-6]), RKF45.a, RKF45.b,
+    # numba compiles a variant on its first use on a machine (a minute or two) and loads it
+    # from its disk cache afterwards (a second): say so when it takes long, not before
+    notice = threading.Timer(COMPILE_NOTICE_S, log.warning, args=(
+        "compiling the simulation kernels for this model variant (once per machine, about "
+        "1–2 minutes; later runs load them in about a second) ...",))
+    notice.daemon = True
+    notice.start()
+    try:
+        integrate_head(ctx, 0.0, sim.y.copy(), np.array([1e-6]), RKF45.a, RKF45.b,
                    RKF45.error_weights, RKF45.c, RKF45.error_exponent, sim.atol, 1e-6, 1e-7,
                    1e-3, 1e-14, 1000, counters)
+    finally:
+        notice.cancel()
     _COMPILED["types"].add(key)
     seconds = time.perf_counter() - start
     _COMPILED["seconds"] += seconds

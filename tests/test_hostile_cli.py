@@ -56,11 +56,11 @@ def interrupted(tmp_path_factory) -> Path:
     original = runner.CaseRunner._update
     calls = {"n": 0}
 
-    def failing(self, st, bar):
+    def failing(self, st):
         calls["n"] += 1
         if calls["n"] == 2:
             raise NonPhysicalStateError("injected failure in update 2", t=0.5)
-        return original(self, st, bar)
+        return original(self, st)
 
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(runner.CaseRunner, "_update", failing)

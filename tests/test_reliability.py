@@ -210,11 +210,11 @@ def test_partial_results_kept_when_a_later_update_fails(tmp_path, monkeypatch):
     calls = {"n": 0}
     original = runner.CaseRunner._update
 
-    def failing(self, st, bar):
+    def failing(self, st):
         calls["n"] += 1
         if calls["n"] == 3:
             raise NonPhysicalStateError("injected failure in update 3", t=0.5)
-        return original(self, st, bar)
+        return original(self, st)
 
     monkeypatch.setattr(runner.CaseRunner, "_update", failing)
     with pytest.raises(NonPhysicalStateError):

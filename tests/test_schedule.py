@@ -78,11 +78,11 @@ def test_resume_before_the_cut_last_update(tmp_path, iso_gait, monkeypatch):
     calls = {"n": 0}
     update = runner.CaseRunner._update
 
-    def killed_in_the_third(self, st, bar):
+    def killed_in_the_third(self, st):
         calls["n"] += 1
         if calls["n"] == 3:
             raise KeyboardInterrupt  # as a SIGINT in the middle of the last update
-        return update(self, st, bar)
+        return update(self, st)
 
     monkeypatch.setattr(runner.CaseRunner, "_update", killed_in_the_third)
     with pytest.raises(KeyboardInterrupt):

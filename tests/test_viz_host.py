@@ -78,3 +78,39 @@ def test_invalid_host_is_one_clear_error(bad):
 def test_port_out_of_range_is_refused():
     with pytest.raises(ViewerError, match="65535"):
         LiveViewer(port=99999)
+
+
+def test_a_vanished_browser_is_dropped_not_raised():
+    """An aborted WebSocket client made meshcat's bridge raise in mid-broadcast (tracebacks
+    on stderr; once the bridge stopped): the bridge drops it and serves the others."""
+    from tornado.concurrent import Future
+    from tornado.websocket import WebSocketClosedError
+
+    from hipdyn.viz.server import LocalBridge
+
+    class Gone:
+        def write_message(self, data, binary=False):
+            raise WebSocketClosedError()
+
+    class Failing:
+        def write_message(self, data, binary=False):
+            future = Future()
+            future.set_exception(OSError("stream closed"))
+            return future
+
+    class Alive:
+        def __init__(self):
+            self.got = []
+
+        def write_message(self, data, binary=False):
+            self.got.append(data)
+            future = Future()
+            future.set_result(None)
+            return future
+
+    bridge = LocalBridge.__new__(LocalBridge)  # no sockets: only the sending logic
+    alive, gone = Alive(), Gone()
+    bridge.websocket_pool = {gone, Failing(), alive}
+    bridge.forward_to_websockets((b"set_object", b"/x", b"payload"))
+    assert alive.got == [b"payload"]
+    assert gone not in bridge.websocket_pool and alive in bridge.websocket_pool

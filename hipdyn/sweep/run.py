@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import logging
 import os
+import sys
 import time
 import traceback
 import uuid
@@ -302,7 +303,7 @@ class SweepResult:
 
 
 def run_sweep(sweep: Sweep, out_dir: str | Path, *, workers: int | None = None,
-              scheduler: str | None = None, client=None, progress: bool = False,
+              scheduler: str | None = None, client=None, progress: bool | str = False,
               plots: bool = True) -> SweepResult:
     """Run every case of ``sweep`` in parallel and write the sweep table and plots.
 
@@ -319,8 +320,9 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, workers: int | None = None,
         and see ``out_dir`` at the same path).
     client : dask.distributed.Client, optional
         Use this client (it is not closed); overrides ``scheduler``/``workers``.
-    progress : bool
-        Show a progress bar over finished cases on stderr.
+    progress : bool or {"bar", "lines"}
+        Progress over finished cases on stderr: a bar (True or "bar"), or one line per
+        finished case ("lines", for logs and other non-terminals).
     plots : bool
         Draw the metric plots and the HTML index.
 
@@ -377,7 +379,7 @@ def run_sweep(sweep: Sweep, out_dir: str | Path, *, workers: int | None = None,
 
 
 def _run_tasks(client, tasks: list[dict], rows: dict, sweep: Sweep, out: Path,
-               progress: bool) -> None:
+               progress: bool | str) -> None:
     from dask.distributed import as_completed
     from tqdm import tqdm
 
@@ -385,7 +387,7 @@ def _run_tasks(client, tasks: list[dict], rows: dict, sweep: Sweep, out: Path,
     futures = {client.submit(run_sweep_case, t, key=f"hipdyn-{token}-{t['name']}", pure=False):
                t["name"] for t in tasks}
     bar = tqdm(total=len(futures), desc=f"sweep {sweep.name}", unit="case",
-               disable=not progress, dynamic_ncols=True)
+               disable=progress not in (True, "bar"), dynamic_ncols=True)
     failed = 0
     try:
         for future in as_completed(futures):
@@ -401,6 +403,10 @@ def _run_tasks(client, tasks: list[dict], rows: dict, sweep: Sweep, out: Path,
             failed += row["status"] == STATUS_FAILED
             bar.update(1)
             bar.set_postfix(failed=failed)
+            if progress == "lines":
+                print(f"hipdyn: sweep {sweep.name}: {len(rows)} of {len(sweep.cases)} cases "
+                      f"done ({failed} failed; last: {name}, {row['status']})",
+                      file=sys.stderr, flush=True)
             # the table on disk follows progress, so a killed sweep still leaves it current
             write_table(sweep_table(sweep, rows), out)
     except BaseException:

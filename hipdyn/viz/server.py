@@ -114,6 +114,12 @@ def _log_request(handler) -> None:
     log.debug("viewer: %d %s", handler.get_status(), handler._request_summary())
 
 
+def _consume_error(future) -> None:
+    """Retrieve a failed write's exception (a client gone), so asyncio does not print it."""
+    if not future.cancelled() and future.exception() is not None:
+        log.debug("viewer: a browser went away mid-message (%s)", future.exception())
+
+
 class LocalBridge(ZMQWebSocketBridge):
     """meshcat's ZMQ ↔ WebSocket bridge, bound where it is told.
 
@@ -170,6 +176,39 @@ class LocalBridge(ZMQWebSocketBridge):
              {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML, "bridge": self}),
             (r"/", _quiet_handler_class(), {"bridge": self}),
         ], log_function=_log_request)
+
+    # -- sending: a browser may vanish between any two messages --------------------------
+
+    def _send(self, websocket, data) -> bool:
+        """Write one message; drop a client that has gone (False) instead of raising.
+
+        A tab closed or a connection aborted mid-scene makes ``write_message`` raise
+        ``WebSocketClosedError``, or its future fail later with ``StreamClosedError``;
+        meshcat lets both escape (tracebacks on stderr, and once a stopped bridge).
+        """
+        from tornado.websocket import WebSocketClosedError
+
+        try:
+            future = websocket.write_message(data, binary=True)
+        except WebSocketClosedError:
+            self.websocket_pool.discard(websocket)
+            return False
+        future.add_done_callback(_consume_error)
+        return True
+
+    def forward_to_websockets(self, frames):
+        _cmd, _path, data = frames
+        for websocket in list(self.websocket_pool):  # a copy: a failed send removes it
+            self._send(websocket, data)
+
+    def send_scene(self, websocket):
+        from meshcat.servers.tree import walk
+
+        for node in walk(self.tree):
+            messages = [node.object, *node.properties, node.transform, node.animation]
+            for data in messages:
+                if data is not None and not self._send(websocket, data):
+                    return
 
     def shutdown(self) -> None:
         """Close connections and sockets and stop the loop (call in the loop's thread)."""
