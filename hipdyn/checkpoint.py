@@ -19,7 +19,7 @@ from hipdyn.errors import ResultsError
 from hipdyn.results import jsonable, npz_arrays, open_npz
 from hipdyn.simulate import CycleResult
 
-__all__ = ["RunState", "checkpoint_arrays", "read_checkpoint"]
+__all__ = ["RunState", "checkpoint_arrays", "read_checkpoint", "restore_state"]
 
 
 @dataclass
@@ -60,6 +60,17 @@ def checkpoint_arrays(st: RunState, head, cup, case_toml: str) -> dict[str, np.n
     if st.first_rows is not None:
         arrays["first_rows"] = st.first_rows
     return arrays
+
+
+def restore_state(z: dict, head, cup, warnings: list[str]) -> RunState:
+    """The run state of a checkpoint read by :func:`read_checkpoint`; the surfaces get its
+    depths (``warnings``: the gait's, for a checkpoint that carries none)."""
+    for surf, name in ((head, "head"), (cup, "cup")):
+        surf.depth_m = z[f"{name}_depth_m"]
+        surf.rim_depth_m = z[f"{name}_rim_depth_m"]
+    return RunState(update=z["update"], mc_done=z["mc_done"], history=z["history"],
+                    totals=z["totals"], first_rows=z["first_rows"], measured=z["measured"],
+                    warnings=z["warnings"] or warnings, schedule=z["schedule"])
 
 
 def _cycle_result(info: dict, rows: np.ndarray) -> CycleResult:

@@ -22,7 +22,7 @@ from hipdyn.mesh import cup_axis
 from hipdyn.microseparation import edge_loading_summary
 from hipdyn.params import Case
 from hipdyn.tribology import tribology_summary
-from hipdyn.units import M3_TO_MM3, M_TO_UM
+from hipdyn.units import CYCLES_PER_MC, M3_TO_MM3, M_TO_UM
 from hipdyn.vibration import vibration_summary
 from hipdyn.wear.laws import transition_warnings
 
@@ -31,7 +31,8 @@ IMPINGEMENT_SAMPLES = 200
 #: averaging window of the contact-track length [s]
 TRACK_SMOOTHING_S = 10e-3
 
-__all__ = ["PROVIDERS", "RunOutcome", "build_summary", "case_warnings", "stack_rows",
+__all__ = ["PROVIDERS", "RunOutcome", "build_summary", "case_warnings", "history_row",
+           "run_timeseries", "stack_rows",
            "timeseries_frame", "track_metrics"]
 
 
@@ -211,6 +212,33 @@ def build_summary(o: RunOutcome, warnings: list[str]) -> dict:
     return summary
 
 
+# ---- one update ----------------------------------------------------------------------
+
+def history_row(material, head, cup, step, st) -> dict:
+    """wear_history.csv's row after an update: cumulative wear, this update's rates, and
+    the measured cycles' sliding and peak force (the schedule adds its own columns)."""
+    h, c, measured = head, cup, st.measured
+    inc_head, inc_cup = step.inc_head_m, step.inc_cup_m
+    return {
+        "update": st.update, "Mc": st.mc_done,
+        "volumetric_wear_head_mm3": h.volume_m3 * M3_TO_MM3,
+        "volumetric_wear_cup_mm3": c.volume_m3 * M3_TO_MM3,
+        "volumetric_wear_total_mm3": (h.volume_m3 + c.volume_m3) * M3_TO_MM3,
+        "linear_wear_head_um": h.linear_m * M_TO_UM,
+        "linear_wear_cup_um": c.linear_m * M_TO_UM,
+        "volumetric_rate_head_mm3_per_Mc":
+            float(inc_head @ h.areas_m2) * CYCLES_PER_MC * M3_TO_MM3,
+        "volumetric_rate_cup_mm3_per_Mc":
+            float(inc_cup @ c.areas_m2) * CYCLES_PER_MC * M3_TO_MM3,
+        "linear_rate_head_um_per_Mc": float(inc_head.max(initial=0)) * CYCLES_PER_MC * M_TO_UM,
+        "linear_rate_cup_um_per_Mc": float(inc_cup.max(initial=0)) * CYCLES_PER_MC * M_TO_UM,
+        "sliding_distance_mm_per_cycle":
+            float(np.mean([m.stats["sliding_distance_m"] for m in measured])) * 1e3,
+        "peak_contact_force_N": float(max(m.stats["peak_contact_force_N"] for m in measured)),
+        **gravimetric_wear(material, h.volume_m3, c.volume_m3, "_mg"),
+    }
+
+
 # ---- time series ---------------------------------------------------------------------
 
 def stack_rows(results: list, update: int) -> np.ndarray:
@@ -220,6 +248,15 @@ def stack_rows(results: list, update: int) -> np.ndarray:
         tag = np.column_stack([np.full(len(r.rows), update), np.full(len(r.rows), k)])
         blocks.append(np.hstack([tag, r.rows]))
     return np.vstack(blocks)
+
+
+def run_timeseries(first_rows, last: list, tag: int, case: Case, gait):
+    """timeseries.parquet of a run: its first update's rows and the last measured cycles'
+    (tagged ``tag``), once when they are the same cycles."""
+    rows = stack_rows(last, tag)
+    if first_rows is not None and tag > 1:
+        rows = np.vstack([first_rows, rows])
+    return timeseries_frame(rows, case, gait)
 
 
 def timeseries_frame(rows: np.ndarray, case: Case, gait):

@@ -94,9 +94,9 @@ def write_parquet_atomic(path: str | Path, frame) -> Path:
     return write_bytes_atomic(path, buf.getvalue())
 
 
-def write_npz_atomic(path: str | Path, **arrays) -> Path:
+def write_npz_atomic(path: str | Path, *, compress: bool = True, **arrays) -> Path:
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    (np.savez_compressed if compress else np.savez)(buf, **arrays)
     return write_bytes_atomic(path, buf.getvalue())
 
 
@@ -347,8 +347,8 @@ class ResultDir:
     def write_parquet(self, name: str, /, frame) -> Path:
         return self._written(write_parquet_atomic(self.path / name, frame))
 
-    def write_npz(self, name: str, /, **arrays) -> Path:
-        return self._written(write_npz_atomic(self.path / name, **arrays))
+    def write_npz(self, name: str, /, *, compress: bool = True, **arrays) -> Path:
+        return self._written(write_npz_atomic(self.path / name, compress=compress, **arrays))
 
     def set_state(self, state: str, **info) -> None:
         """Mark the run's state (``running``, ``complete`` or ``failed``) in status.json."""
@@ -428,7 +428,24 @@ class ResultDir:
         vtp = write_vtp(out / f"wear_{surf.name}.vtp", verts * 1e3, surf.faces, arrays)
         self.manifest.record(Path(ply or out / f"wear_{surf.name}.ply"), Path(vtp))
 
+    def write_wear_results(self, surfaces, mc: float, update: int, history: list) -> None:
+        """A finished wear run's fields (the .pvd's last step and the final files) and
+        wear_history.csv."""
+        import pandas as pd
+
+        for surf in surfaces:
+            self.write_wear_field(surf, mc, update=update)
+            self.write_wear_field(surf, mc)
+        self.write_text(HISTORY_FILE, pd.DataFrame(history).to_csv(index=False))
+
     # -- the gait and the checkpoint -------------------------------------------------------
+
+    def write_inputs(self, case, gait) -> None:
+        """A new run's inputs: case.toml, gait.npz, and gait.csv when case.toml names it."""
+        self.write_text(CASE_FILE, case.to_toml())
+        self.save_gait(gait)
+        if case.gait.file == GAIT_CSV_FILE:
+            self.write_gait_csv(gait)
 
     def save_gait(self, gait) -> None:
         """The exact gait samples of a run (float64), so a resumed run uses the same cycle."""
@@ -438,7 +455,9 @@ class ResultDir:
         self.write_text(GAIT_CSV_FILE, gait_csv_text(gait))
 
     def write_checkpoint(self, arrays: dict) -> None:
-        self.write_npz(CHECKPOINT_FILE, **arrays)
+        # written after every update and removed at the end: zlib would cost more time
+        # (≈0.2 s for a default run's few MB) than the disk it saves is worth
+        self.write_npz(CHECKPOINT_FILE, compress=False, **arrays)
 
 
 def gait_arrays(gait) -> dict[str, np.ndarray]:

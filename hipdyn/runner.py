@@ -19,20 +19,22 @@ from pathlib import Path
 
 import numpy as np
 
-from hipdyn.checkpoint import RunState, checkpoint_arrays, read_checkpoint
-from hipdyn.couples import gravimetric_wear
+from hipdyn.checkpoint import RunState, checkpoint_arrays, read_checkpoint, restore_state
 from hipdyn.errors import HipdynError, IntegrationError, ResultsError
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.guards import NO_GEOMETRY_CHECK, add_warnings, geometry_check, guard_warnings
-from hipdyn.metrics import RunOutcome, build_summary, stack_rows, timeseries_frame
+from hipdyn.metrics import (
+    RunOutcome,
+    build_summary,
+    history_row,
+    run_timeseries,
+    stack_rows,
+)
 from hipdyn.params import Case
 from hipdyn.progress import Progress
 from hipdyn.resultdir import ResultDir
 from hipdyn.results import (
-    CASE_FILE,
     CHECKPOINT_FILE,
-    GAIT_CSV_FILE,
-    HISTORY_FILE,
     STATE_COMPLETE,
     STATE_RUNNING,
     SUMMARY_FILE,
@@ -40,7 +42,7 @@ from hipdyn.results import (
 )
 from hipdyn.run_inputs import check_resumable, check_run_inputs, gait_warnings, with_saved_gait
 from hipdyn.simulate import CycleResult, Simulation
-from hipdyn.units import CYCLES_PER_MC, M3_TO_MM3, M_TO_UM
+from hipdyn.units import CYCLES_PER_MC
 from hipdyn.wear.schedule import fixed_updates, schedule_for
 from hipdyn.wear.surface import WornSurface, surfaces_for
 
@@ -114,10 +116,8 @@ class CaseRunner:
                                    "nothing to resume")
             return self._finish(st)
         except BaseException as exc:
-            reason = (str(exc) if isinstance(exc, HipdynError) else
-                      f"internal error: {type(exc).__name__}: {exc}" if isinstance(exc, Exception)
-                      else f"interrupted: {type(exc).__name__}")
-            self.dir.mark_failed(reason, t_s=getattr(exc, "t", None), **self._status(st))
+            self.dir.mark_failed(failure_reason(exc), t_s=getattr(exc, "t", None),
+                                 **self._status(st))
             raise
         finally:
             self.progress.close()
@@ -181,29 +181,9 @@ class CaseRunner:
         return measured
 
     def _history_row(self, st: RunState, step) -> dict:
-        h, c, measured = self.head, self.cup, st.measured
-        inc_head, inc_cup = step.inc_head_m, step.inc_cup_m
-        row = {
-            "update": st.update, "Mc": st.mc_done,
-            "volumetric_wear_head_mm3": h.volume_m3 * M3_TO_MM3,
-            "volumetric_wear_cup_mm3": c.volume_m3 * M3_TO_MM3,
-            "volumetric_wear_total_mm3": (h.volume_m3 + c.volume_m3) * M3_TO_MM3,
-            "linear_wear_head_um": h.linear_m * M_TO_UM,
-            "linear_wear_cup_um": c.linear_m * M_TO_UM,
-            "volumetric_rate_head_mm3_per_Mc":
-                float(inc_head @ h.areas_m2) * CYCLES_PER_MC * M3_TO_MM3,
-            "volumetric_rate_cup_mm3_per_Mc":
-                float(inc_cup @ c.areas_m2) * CYCLES_PER_MC * M3_TO_MM3,
-            "linear_rate_head_um_per_Mc": float(inc_head.max(initial=0)) * CYCLES_PER_MC
-            * M_TO_UM,
-            "linear_rate_cup_um_per_Mc": float(inc_cup.max(initial=0)) * CYCLES_PER_MC * M_TO_UM,
-            "sliding_distance_mm_per_cycle":
-                float(np.mean([m.stats["sliding_distance_m"] for m in measured])) * 1e3,
-            "peak_contact_force_N": float(max(m.stats["peak_contact_force_N"] for m in measured)),
-            **gravimetric_wear(self.case.material, h.volume_m3, c.volume_m3, "_mg"),
-        }
+        row = history_row(self.case.material, self.head, self.cup, step, st)
         # one warning per kind, from the first update it appears in
-        add_warnings(st.warnings, guard_warnings(measured, self.gait,
+        add_warnings(st.warnings, guard_warnings(st.measured, self.gait,
                                                  self.case.geometry.head_radius_m, st.update))
         row.update(self.schedule.history_fields())
         add_warnings(st.warnings, self.schedule.pending)
@@ -235,65 +215,54 @@ class CaseRunner:
             z = (read_checkpoint(ckpt, len(self.head.depth_m), len(self.cup.depth_m))
                  if ckpt.is_file() else None)
             check_resumable(self.out, self.case, z)
-            if z is not None:
-                st = self._restore(z)
-                self.dir.clean_snapshots(after_update=st.update)
-                log.info("%s: resuming after update %d", self.out, st.update)
-            else:
-                # killed before the first checkpoint: the inputs are saved, start from the top
-                log.info("%s: no checkpoint yet; running the case from its first update",
-                         self.out)
-                self.dir.clean_snapshots()
+            # killed before the first checkpoint: the inputs are saved, start from the top
+            st = self._restore(z) if z is not None else st
+            self.dir.clean_snapshots(after_update=st.update)
+            log.info("%s: resuming after update %d", self.out, st.update)
         else:
-            self.dir.write_text(CASE_FILE, self.case.to_toml())
-            self.dir.save_gait(self.gait)
-            if self.case.gait.file == GAIT_CSV_FILE:
-                self.dir.write_gait_csv(self.gait)
+            self.dir.write_inputs(self.case, self.gait)
         self.dir.set_state(STATE_RUNNING, **self._status(st))
         return st
 
     def _restore(self, z: dict) -> RunState:
-        st = RunState(update=z["update"], mc_done=z["mc_done"], history=z["history"],
-                      totals=z["totals"], first_rows=z["first_rows"], measured=z["measured"],
-                      warnings=z["warnings"] or gait_warnings(self.gait),
-                      schedule=z["schedule"])
+        st = restore_state(z, self.head, self.cup, gait_warnings(self.gait))
         if st.update <= 0 or self.schedule.done(st.mc_done, st.update) or not st.measured:
             raise ResultsError(f"{self.out / CHECKPOINT_FILE}: the checkpoint is at update "
                                f"{st.update} ({st.mc_done:g} Mc); it does not belong to this "
                                "case: start again with --force")
-        for surf, name in ((self.head, "head"), (self.cup, "cup")):
-            surf.depth_m = z[f"{name}_depth_m"]
-            surf.rim_depth_m = z[f"{name}_rim_depth_m"]
         self.schedule.restore(st.schedule, st.measured)
         return st
 
     def _finish(self, st: RunState) -> dict:
         from hipdyn import __version__
 
-        case, last = self.case, st.measured
+        # the first update's measured cycles and the last simulated ones (tagged with the
+        # update they were simulated in: a solved schedule may have reused them since)
         tag = st.schedule.get("measured_update", st.update)
-        rows = stack_rows(last, tag)
-        if st.first_rows is not None and tag > 1:
-            rows = np.vstack([st.first_rows, rows])
-        frame = timeseries_frame(rows, case, self.gait)
+        frame = run_timeseries(st.first_rows, st.measured, tag, self.case, self.gait)
         self.dir.write_parquet(TIMESERIES_FILE, frame)
-        outcome = RunOutcome(case, self.gait, self.head, self.cup, st.history, st.totals,
-                             last, frame[frame["update"] == tag], st.mc_done, st.update,
+        outcome = RunOutcome(self.case, self.gait, self.head, self.cup, st.history, st.totals,
+                             st.measured, frame[frame["update"] == tag], st.mc_done, st.update,
                              version=__version__)
         summary = build_summary(outcome, st.warnings)
-        if case.wear.enabled:
-            for surf in (self.head, self.cup):
-                self.dir.write_wear_field(surf, st.mc_done, update=st.update)  # .pvd's last
-                self.dir.write_wear_field(surf, st.mc_done)
-            import pandas as pd
-
-            self.dir.write_text(HISTORY_FILE, pd.DataFrame(st.history).to_csv(index=False))
+        if self.case.wear.enabled:
+            self.dir.write_wear_results((self.head, self.cup), st.mc_done, st.update,
+                                        st.history)
         self.dir.write_json(SUMMARY_FILE, summary)
         self.dir.set_state(STATE_COMPLETE, update=st.update, updates=st.update,
                            mc_done=st.mc_done)
         self.dir.remove_checkpoint()
         self.progress.update_done(st, final=True)
         return summary
+
+
+def failure_reason(exc: BaseException) -> str:
+    """What status.json says of a run that stopped on ``exc``."""
+    if isinstance(exc, HipdynError):
+        return str(exc)
+    if isinstance(exc, Exception):
+        return f"internal error: {type(exc).__name__}: {exc}"
+    return f"interrupted: {type(exc).__name__}"
 
 
 def run_case(case: Case, gait: GaitCycle, out_dir: str | Path, *, progress: bool | str = False,
