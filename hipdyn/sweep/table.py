@@ -161,7 +161,7 @@ def plot_metric(table, metric: str, keys: tuple[str, ...]):
     """
     from matplotlib.figure import Figure
 
-    from hipdyn.report import _colour
+    from hipdyn.report_figures import colour
 
     done = table[table["status"] == STATUS_COMPLETE]
     width = 4.6 * len(keys)
@@ -185,7 +185,7 @@ def plot_metric(table, metric: str, keys: tuple[str, ...]):
             label = ", ".join(f"{o} = {_value_text(v)}" for o, v in
                               zip(others, group_key if isinstance(group_key, tuple)
                                   else (group_key,), strict=False))
-            ax.plot(x, group[metric].to_numpy(dtype=float), "-o", ms=4, color=_colour(k),
+            ax.plot(x, group[metric].to_numpy(dtype=float), "-o", ms=4, color=colour(k),
                     label=label or None)
         if not numeric:
             ax.set_xticks(range(len(order)), [_value_text(v) for v in order],
@@ -211,7 +211,7 @@ def write_sweep_outputs(sweep: Sweep, table, out: Path, *, plots: bool = True) -
     dict
         ``csv``, ``parquet``, ``index`` and ``plots`` paths.
     """
-    from hipdyn.report import figure_png
+    from hipdyn.report_figures import figure_png
 
     files = write_table(table, out)
     figures: list[tuple[str, str]] = []
