@@ -144,12 +144,17 @@ def impingement(o: RunOutcome, s: dict):
     out, warnings = impingement_summary(o.gait, o.case, samples=IMPINGEMENT_SAMPLES)
     g = o.case.geometry
     if s.get("rim_margin_min_deg", 1.0) < 0:
-        warnings = [*warnings,
-                    f"edge loading: the contact patch crosses the cup rim by "
-                    f"{-s['rim_margin_min_deg']:.1f}° (cup inclination "
-                    f"{g.cup_inclination_deg}°) for {s['edge_loading_time_fraction']:.0%} of "
-                    "the cycle: the contact passes from the bearing sphere to the rim edge "
-                    "there"]
+        crossing = (f"the contact patch crosses the cup rim by {-s['rim_margin_min_deg']:.1f}° "
+                    f"(cup inclination {g.cup_inclination_deg}°) for "
+                    f"{s['edge_loading_time_fraction']:.0%} of the cycle")
+        if s.get("rim_contact_peak_force_N", 0.0) > 0:
+            text = f"edge loading: {crossing}: the contact passes from the bearing sphere to " \
+                   "the rim edge there"
+        else:  # a wide (soft-liner) patch reaching over the rim, the head centre inside
+            text = (f"patch over the rim: {crossing}, with the head centre on the bearing "
+                    "sphere (no rim-edge force): the rim truncates the patch there, so the "
+                    "pressures near the rim are indicative")
+        warnings = [*warnings, text]
     return out, warnings
 
 

@@ -256,8 +256,10 @@ class ResultDir:
         self._acquire()
         try:
             self.manifest = Manifest(self.path)
-            # the inputs are read, not written; every other file a run writes must be ours
-            self._refuse_foreign(skip=(CASE_FILE, GAIT_NPZ_FILE, GAIT_CSV_FILE))
+            # what a resume reads (and checks: its own messages say what is wrong with a
+            # damaged one) may be replaced; every other file a run writes must be ours
+            self._refuse_foreign(skip=(CASE_FILE, GAIT_NPZ_FILE, GAIT_CSV_FILE,
+                                       CHECKPOINT_FILE, STATUS_FILE))
             self._remove_temporaries()
         except BaseException:
             self.release()

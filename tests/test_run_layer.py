@@ -1,0 +1,145 @@
+"""The run layer's pieces on their own: schedules, summary providers, checkpoint round trip.
+
+Each is checked without a result directory and on fakes with several cycles and an interval
+that does not divide the horizon, so a bug that only shows when there is more than one
+measured cycle, or a cut last update, fails here in milliseconds.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from hipdyn.checkpoint import RunState, checkpoint_arrays, read_checkpoint, restore_state
+from hipdyn.metrics import RunOutcome, edge_loading, history_row, run_figures, track_metrics
+from hipdyn.params import Case
+from hipdyn.resultdir import write_npz_atomic
+from hipdyn.simulate import CycleResult
+from hipdyn.wear.schedule import FixedSchedule, Step, fixed_updates
+
+
+class _Surface:
+    def __init__(self, n: int):
+        self.depth_m = np.zeros(n)
+        self.rim_depth_m = np.zeros(n)
+        self.areas_m2 = np.full(n, 1e-6)
+        self.volume_m3 = 0.0
+        self.linear_m = 0.0
+
+
+def _cycle(k: int, n: int = 4) -> CycleResult:
+    stats = {"sliding_distance_m": 0.01 * (k + 1), "peak_contact_force_N": 1000.0 + k,
+             "max_penetration_m": 1e-6 * (k + 1), "contact_events": k,
+             "max_slip_speed_m_per_s": 0.02, "peak_friction_force_N": 10.0 * k,
+             "peak_contact_pressure_Pa": 1e8 * (k + 1), "simulated_time_s": 1.0,
+             "rim_contact_time_s": 0.1 * k, "max_separation_m": 0.0, "peak_rim_force_N": 0.0,
+             "rim_contact_events": 0}
+    dh = np.arange(n, dtype=float) * 1e-12 * (k + 1)
+    return CycleResult(rows=np.full((3, 5), float(k)), stats=stats,
+                       counters={"rhs_evaluations": 10, "steps_accepted": 5,
+                                 "steps_rejected": 1},
+                       wall_time_s=0.5, head_dh_m=dh, cup_dh_m=2 * dh)
+
+
+def _case(**wear) -> Case:
+    return Case().replace(wear={"pressure": "hertz", **wear})
+
+
+def test_fixed_schedule_means_the_measured_cycles_and_cuts_the_last_interval():
+    case = _case(horizon_Mc=1.0, update_interval_Mc=0.3)
+    s = FixedSchedule(case, _Surface(4), _Surface(4))
+    assert s.n_updates == fixed_updates(case) == 4
+    cycles = [_cycle(k) for k in range(3)]
+    step = s.step(cycles, 0.0)
+    # the mean of three different cycles (1, 2, 3 × the base), not the last nor the sum
+    np.testing.assert_allclose(step.inc_head_m, np.arange(4) * 2e-12, rtol=1e-15, atol=0)
+    np.testing.assert_allclose(step.inc_cup_m, np.arange(4) * 4e-12, rtol=1e-15, atol=0)
+    assert step.interval_Mc == 0.3
+    assert s.step(cycles, 0.9).interval_Mc == pytest.approx(0.1, rel=1e-12, abs=0)
+    assert not s.done(0.9, 3) and s.done(1.0 - 1e-12, 4)
+
+
+def test_fixed_schedule_without_wear_is_one_update_of_nothing():
+    case = Case().replace(wear={"enabled": False})
+    s = FixedSchedule(case, _Surface(4), _Surface(6))
+    assert not s.done(0.0, 0) and s.done(0.0, 1)
+    step = s.step([_cycle(0)], 0.0)
+    assert step.interval_Mc == 0.0
+    assert s.warmup_cycles == 0 and not s.kernel_wear
+
+
+def test_history_row_rates_and_multi_cycle_mean():
+    head, cup = _Surface(4), _Surface(4)
+    cycles = [_cycle(k) for k in range(3)]
+    st = RunState(update=2, mc_done=0.5, measured=cycles)
+    step = Step(np.array([0, 1e-12, 3e-12, 0]), np.array([2e-12, 0, 0, 0]), 0.25)
+    row = history_row(Case().material, head, cup, step, st)
+    assert row["linear_rate_head_um_per_Mc"] == pytest.approx(3.0, rel=1e-12, abs=0)
+    assert row["volumetric_rate_cup_mm3_per_Mc"] == pytest.approx(2e-12 * 1e-6 * 1e6 * 1e9,
+                                                                  rel=1e-12, abs=0)
+    # sliding: the mean of 10, 20, 30 mm; peak force: the largest of the cycles
+    assert row["sliding_distance_mm_per_cycle"] == pytest.approx(20.0, rel=1e-12, abs=0)
+    assert row["peak_contact_force_N"] == 1002.0
+
+
+def test_run_figures_and_edge_loading_over_several_cycles():
+    cycles = [_cycle(k) for k in range(3)]
+    outcome = RunOutcome(Case(), _Gait(), _Surface(4), _Surface(4), [], {
+        "rhs_evaluations": 30, "steps_accepted": 15, "steps_rejected": 3, "wall_time_s": 1.5,
+        "simulated_time_s": 3.0, "cycles_simulated": 3}, cycles, None, 0.0, 1)
+    fig, _ = run_figures(outcome, {})
+    assert fig["sliding_distance_mm_per_cycle"] == pytest.approx(20.0, rel=1e-12, abs=0)
+    assert fig["peak_contact_pressure_MPa"] == pytest.approx(300.0, rel=1e-12, abs=0)
+    assert fig["max_penetration_um"] == pytest.approx(3.0, rel=1e-12, abs=0)
+    assert fig["contact_events_last_cycle"] == 2
+    edge, _ = edge_loading(outcome, fig)
+    # (0 + 0.1 + 0.2) s on the rim over 3 s simulated
+    assert edge["rim_contact_time_fraction"] == pytest.approx(0.1, rel=1e-12, abs=0)
+
+
+class _Gait:
+    name = "fake"
+
+    def peak_force_N(self) -> float:
+        return 3000.0
+
+
+def test_track_length_is_per_cycle_over_several_cycles():
+    """Two identical closed cycles (0.5 rad along a great circle and back): the length per
+    cycle is one cycle's, not the sum (aggregation over cycles)."""
+    case = Case()
+    n = 400
+    phi = 0.5 * np.sin(np.linspace(0.0, np.pi, n))
+    u = np.column_stack([np.sin(phi), -np.cos(phi), np.zeros(n)])
+    one = {"time_s": np.arange(n) * 1e-3, "rim_contact": np.zeros(n),
+           "contact_radius_mm": np.full(n, 1.0)}
+    for s in ("head", "cup"):
+        for i, a in enumerate("xyz"):
+            one[f"contact_dir_{s}_{a}"] = u[:, i]
+    frames = [pd.DataFrame({**one, "cycle": np.full(n, k)}) for k in range(2)]
+    both = track_metrics(pd.concat(frames, ignore_index=True), case)
+    single = track_metrics(frames[0], case)
+    assert single["track_length_head_mm"] == pytest.approx(
+        2 * 0.5 * case.geometry.head_radius_m * 1e3, rel=0.05)
+    assert both["track_length_head_mm"] == pytest.approx(single["track_length_head_mm"],
+                                                         rel=0.02)
+
+
+def test_checkpoint_round_trip_keeps_measured_cycles_and_schedule_state(tmp_path):
+    head, cup = _Surface(4), _Surface(4)
+    head.depth_m[:] = [0, 1e-7, 2e-7, 0]
+    cycles = [_cycle(k) for k in range(2)]
+    st = RunState(update=3, mc_done=0.1 + 0.2, measured=cycles, warnings=["[x] y"],
+                  schedule={"last_rate": 1.2345678901234567, "running_in_cycles": math.inf,
+                            "measured_update": 2})
+    write_npz_atomic(tmp_path / "c.npz", **checkpoint_arrays(st, head, cup, "a = 1"))
+    z = read_checkpoint(tmp_path / "c.npz", 4, 4)
+    back = restore_state(z, _Surface(4), _Surface(4), [])
+    assert back.mc_done == st.mc_done and back.update == 3 and back.warnings == ["[x] y"]
+    assert back.schedule == st.schedule  # floats bit for bit, inf included
+    for a, b in zip(back.measured, cycles, strict=True):
+        np.testing.assert_array_equal(a.rows, b.rows)
+        assert a.stats == b.stats and a.counters == b.counters
