@@ -245,3 +245,52 @@ def test_solved_schedule_resumes_exactly(tmp_path, iso_gait, monkeypatch):
         again = pd.read_csv(part / "wear_history.csv")
         pd.testing.assert_frame_equal(again.drop(columns=list(timing[1:])),
                                       history.drop(columns=list(timing[1:])), check_exact=True)
+
+
+@pytest.mark.slow
+def test_dynamic_solved_run_resumes_exactly_through_a_worn_gap_table(tmp_path, iso_gait,
+                                                                     monkeypatch):
+    """The dynamic path: after the resume the next re-run of the dynamics calibrates its
+    worn-gap force table on the kinematics the checkpoint carried (the quasi-static path
+    never builds one); the resumed run ends with every number of the whole one."""
+    import pandas as pd
+
+    from hipdyn.runner import run_case
+    from hipdyn.wear import schedule
+
+    case = Case().replace(friction={"law": "none"},
+                          wear={"pressure": "solved", "mesh_level": 4, "contact_grid_cells": 24,
+                                "solve_every_rows": 10, "horizon_Mc": 0.4, "warmup_cycles": 0,
+                                "update_interval_Mc": 0.4, "dynamics_interval_Mc": 0.1})
+    whole = run_case(case, iso_gait, tmp_path / "whole")
+    history = pd.read_csv(tmp_path / "whole" / "wear_history.csv")
+    reruns = history.index[history["dynamics_rerun"] == 1]
+    assert len(reruns) >= 2, "the case must re-run the dynamics on a worn geometry"
+    built = {"n": 0}
+    original_table = schedule.SolvedSchedule.contact_table
+
+    def counted(self):
+        table = original_table(self)
+        built["n"] += table is not None
+        return table
+
+    original = schedule.SolvedSchedule.step
+    kill = int(reruns[1]) + 1            # killed in the second re-run of the dynamics
+    calls = {"n": 0}
+
+    def interrupted(self, measured, mc_done):
+        calls["n"] += 1
+        if calls["n"] == kill:
+            raise KeyboardInterrupt
+        return original(self, measured, mc_done)
+
+    monkeypatch.setattr(schedule.SolvedSchedule, "step", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_case(case, iso_gait, tmp_path / "part")
+    monkeypatch.setattr(schedule.SolvedSchedule, "step", original)
+    monkeypatch.setattr(schedule.SolvedSchedule, "contact_table", counted)
+    resumed = run_case(case, iso_gait, tmp_path / "part", resume=True)
+    assert built["n"] >= 1, "the resumed run built a worn-gap table from the checkpoint"
+    for key, value in whole.items():
+        if key != "wall_time_s":
+            assert resumed[key] == value, key
