@@ -16,7 +16,6 @@ import traceback
 from pathlib import Path
 
 from hipdyn.cli_options import (
-    FRICTION_CHOICES,
     add_case_options,
     case_overrides,
     given_case_options,
@@ -26,7 +25,7 @@ from hipdyn.errors import GaitError, HipdynError
 
 log = logging.getLogger("hipdyn")
 
-__all__ = ["FRICTION_CHOICES", "build_parser", "main"]
+__all__ = ["build_parser", "main"]
 
 DEFAULT_OUT = "hipdyn-results"
 #: options of 'run' that --resume may not be combined with (the run continues as it started)
@@ -53,49 +52,25 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"hipdyn: error: {message} (see '{self.prog} --help')\n")
 
 
-def _drop_carried_keys(merged: dict, couple: str, case_file) -> None:
-    """Remove from ``merged`` the keys ``couple`` carries that the case file did not set,
-    so that ``--couple`` brings its clearance, contact model and liner thickness."""
-    from contextlib import suppress
-    from dataclasses import fields
-
-    from hipdyn.couples import couple_for
-    from hipdyn.params import SECTIONS, read_toml, resolve_key
-
-    raw = read_toml(case_file, "case")[1] if case_file else {}
-    for section, keys in couple_for(couple, "--couple").case_defaults().items():
-        names = {f.name for f in fields(SECTIONS[section])}
-        given = set()
-        for key in raw.get(section, {}) if isinstance(raw.get(section), dict) else ():
-            with suppress(KeyError):  # an unknown key is reported when the case is built
-                given.add(resolve_key(key, names)[0])
-        for key in keys:
-            if key not in given:
-                merged[section].pop(key, None)
-
-
 def _case_from_args(args):
-    from hipdyn.params import Case, case_from_dict, load_case
+    """The case of ``hipdyn run``: the case file (or the founding case) under the case options.
+
+    The two are layers of :func:`hipdyn.params.merge_layers`: ``--couple`` replaces the
+    file's whole ``[material]`` table and brings the couple's clearance, contact model
+    and liner thickness, except those the case file sets itself.
+    """
+    from hipdyn.params import Case, case_from_dict, load_case, merge_layers, read_toml
 
     case = load_case(args.case) if args.case else Case()
     changes: dict[str, dict] = {}
     for key, value in shorten_interval(case_overrides(args),
                                        case.wear.update_interval_Mc).items():
         section, _, name = key.partition(".")
-        if key == "material.couple":
-            # a couple replaces the whole material section (the case file's values too)
-            changes["material"] = {"couple": value}
-        else:
-            changes.setdefault(section, {})[name] = value
-    if changes:
-        merged = case.to_dict()
-        if "material" in changes:
-            merged["material"] = {}
-            _drop_carried_keys(merged, changes["material"]["couple"], args.case)
-        for section, values in changes.items():
-            merged[section].update(values)
-        case = case_from_dict(merged, "command line")
-    return case
+        changes.setdefault(section, {})[name] = value
+    if not changes:
+        return case
+    raw = read_toml(args.case, "case")[1] if args.case else {}
+    return case_from_dict(merge_layers([raw, changes], "command line"), "command line")
 
 
 def _check_nonempty(args, names: tuple[str, ...]) -> None:

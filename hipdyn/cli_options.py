@@ -11,10 +11,6 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-#: the friction registry's names, written out so that building the parser does not
-#: import the compiled laws (tests/test_cli_run.py checks they match the registry)
-FRICTION_CHOICES = ("none", "stribeck", "ambrosio", "threlfall", "lubricated")
-
 #: option destination -> (CASE.toml key, what the option says)
 CASE_OPTIONS: dict[str, tuple[str, str]] = {
     "friction": ("friction.law", "--friction"),
@@ -35,23 +31,25 @@ _TO_SI = {"microseparation": 1e-3}
 def add_case_options(p: argparse.ArgumentParser, *, sweep: bool = False) -> None:
     """Add --friction, --couple, --cycles, --mode, --path, --mc, --update-every, --no-wear,
     --microseparation."""
+    from hipdyn.contact.laws import FRICTION_LAWS
     from hipdyn.couples import COUPLES
     from hipdyn.params import Case
+    from hipdyn.validation import RUN_MODES, RUN_PATHS
 
     d = Case()
     g = p.add_argument_group("case options" + (" (applied to every case; a swept parameter "
                                                "may not also be given here)" if sweep else
                                                " (override the case file)"))
-    g.add_argument("--friction", choices=FRICTION_CHOICES,
+    g.add_argument("--friction", choices=tuple(FRICTION_LAWS),
                    help=f"friction law (default {d.friction.law})")
     g.add_argument("--couple", metavar="NAME",
                    help=f"material couple: {', '.join(COUPLES)} (default {d.material.couple})")
     g.add_argument("--cycles", type=int, metavar="N",
                    help=f"measured gait cycles per geometry update (default {d.run.cycles})")
-    g.add_argument("--mode", choices=("dynamic", "quasistatic"),
+    g.add_argument("--mode", choices=RUN_MODES,
                    help=f"dynamics or equilibrium (default {d.run.mode}; quasistatic ignores "
                         "friction)")
-    g.add_argument("--path", choices=("reduced", "kkt"),
+    g.add_argument("--path", choices=RUN_PATHS,
                    help=f"equations of motion path (default {d.run.path})")
     g.add_argument("--mc", type=float, metavar="MC",
                    help=f"wear horizon in millions of cycles (default {d.wear.horizon_Mc:g}; "

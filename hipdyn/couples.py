@@ -405,11 +405,6 @@ def check_transition(m: Material) -> None:
             "the mild-to-severe ramp over the critical pressure; 0 is a step)")
 
 
-def couple_material(name: str, where: str = "material.couple") -> Material:
-    """Material parameter set of a named couple (CaseError for an unknown name)."""
-    return couple_for(name, where).material
-
-
 #: kilograms to milligrams (simulator studies weigh the cups in mg)
 KG_TO_MG = 1e6
 

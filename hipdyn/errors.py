@@ -67,12 +67,23 @@ class ViewerError(HipdynError):
     """A viewer request that cannot be met (no wear fields, bad option, busy port)."""
 
 
-def unknown_name(kind: str, key: str, known, where: str, suggestion: str | None = None) -> str:
+def closest(key: str, known, cutoff: float = 0.5) -> str | None:
+    """The known name most like ``key`` (difflib ratio at least ``cutoff``), or None."""
+    close = difflib.get_close_matches(key, list(known), n=1, cutoff=cutoff)
+    return close[0] if close else None
+
+
+def unknown_name(kind: str, key: str, known, where: str, suggestion: str | None = None, *,
+                 cutoff: float = 0.5, otherwise: str | None = None) -> str:
     """Message for an unknown name: where, what, and the closest known one (or all of them).
 
-    ``suggestion`` replaces the closest-match search (e.g. a key spelt in the user's unit).
+    ``suggestion`` replaces the closest-match search (e.g. a key spelt in the user's unit);
+    ``otherwise`` replaces the list of every known name when nothing is close (for long
+    lists: say what a name looks like instead).
     """
-    close = [suggestion] if suggestion else difflib.get_close_matches(key, list(known), n=1,
-                                                                      cutoff=0.5)
-    hint = f"did you mean '{close[0]}'?" if close else "known: " + ", ".join(sorted(known))
+    close = suggestion or closest(key, known, cutoff)
+    if close:
+        hint = f"did you mean '{close}'?"
+    else:
+        hint = otherwise or "known: " + ", ".join(sorted(known))
     return f"{where}: unknown {kind} '{key}'; {hint}"

@@ -120,7 +120,7 @@ def new_params() -> np.ndarray:
 GaitTable = namedtuple("GaitTable", ["coef", "period_s", "step_s", "force_in_femur_frame"])
 
 #: Wear depth [m] on latitude–longitude grids (n_lat+1, n_lon+1) for
-#: hipdyn.wear.lookup.depth_lookup: the cup's in the pelvis frame, the head's in
+#: hipdyn.contact.lookup.depth_lookup: the cup's in the pelvis frame, the head's in
 #: the femur frame.  All zeros for unworn surfaces.
 DepthGrids = namedtuple("DepthGrids", ["cup_m", "head_m"])
 
@@ -184,7 +184,7 @@ WearSurfaces = namedtuple("WearSurfaces", ["head", "cup"])
 Foundation = namedtuple("Foundation", ["cup", "cup_depth_m", "head_depth_m",
                                        "modulus_Pa_per_m"])
 
-#: The force table calibrated on the worn-gap solver (hipdyn.contact.calibrated):
+#: The force table calibrated on the worn-gap solver (hipdyn.wear.calibrated):
 #: ``phase_s`` (m,) table phases in the cycle [s], ``rows`` (m, 12 + 2 levels) per
 #: phase n, t₁, t₂, touching reach s [m], ∂s/∂t₁, ∂s/∂t₂, log δ_k, log F_k (see
 #: calibrated.table_arrays), ``levels`` (int) points of each force–approach curve,

@@ -40,9 +40,16 @@ from __future__ import annotations
 
 import numpy as np
 
+from hipdyn.contact.laws import (
+    FILM_COEFFICIENT,
+    FILM_LOAD_EXPONENT,
+    FILM_SPEED_EXPONENT,
+    HertzContact,
+)
 from hipdyn.errors import CaseError
-from hipdyn.params import Case, validate_lubrication
+from hipdyn.params import Case
 from hipdyn.roughness import ROUGHNESS, SurfaceRoughness, composite_roughness_m
+from hipdyn.validation import validate_lubrication
 
 __all__ = ["HD_COEFFICIENT", "HD_LOAD_EXPONENT", "HD_SPEED_EXPONENT", "ROUGHNESS",
            "SurfaceRoughness", "add_film_columns", "composite_roughness_m",
@@ -50,26 +57,23 @@ __all__ = ["HD_COEFFICIENT", "HD_LOAD_EXPONENT", "HD_SPEED_EXPONENT", "ROUGHNESS
            "femur_angular_velocity", "film_timeseries", "lubrication_summary",
            "min_film_thickness_m", "regime_fractions"]
 
-#: coefficient and exponents of the Hamrock–Dowson isoviscous-elastic formula
-HD_COEFFICIENT = 2.8
-HD_SPEED_EXPONENT = 0.65
-HD_LOAD_EXPONENT = -0.21
+#: coefficient and exponents of the Hamrock–Dowson isoviscous-elastic formula (the
+#: λ-driven friction law's, defined with it in hipdyn.contact.laws)
+HD_COEFFICIENT = FILM_COEFFICIENT
+HD_SPEED_EXPONENT = FILM_SPEED_EXPONENT
+HD_LOAD_EXPONENT = FILM_LOAD_EXPONENT
 
 M_TO_NM = 1e9
 
 
 def effective_modulus_Pa(case: Case) -> float:
-    """E′ = 2 E* [Pa] with ``1/E* = (1−ν₁²)/E₁ + (1−ν₂²)/E₂``."""
-    m = case.material
-    inv = ((1.0 - m.head_poisson_ratio**2) / m.head_youngs_modulus_Pa
-           + (1.0 - m.cup_poisson_ratio**2) / m.cup_youngs_modulus_Pa)
-    return 2.0 / inv
+    """E′ = 2 E* [Pa], E* of the Hertz law (:class:`hipdyn.contact.laws.HertzContact`)."""
+    return 2.0 * HertzContact.from_case(case).effective_modulus_Pa
 
 
 def equivalent_radius_m(case: Case) -> float:
-    """Ball-in-socket equivalent radius ``R* = R_head R_cup / c`` [m]."""
-    g = case.geometry
-    return g.head_radius_m * g.cup_radius_m / g.radial_clearance_m
+    """Ball-in-socket equivalent radius ``R* = R_head R_cup / c`` [m] of the Hertz law."""
+    return HertzContact.from_case(case).effective_radius_m
 
 
 def min_film_thickness_m(load_N, entraining_velocity_m_per_s, viscosity_Pa_s: float,

@@ -82,12 +82,6 @@ class HipModel:
     def gravity_m_per_s2(self) -> np.ndarray:
         return np.array(self.model.gravity.linear)
 
-    def femur_placement(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Rotation (3, 3) and head-centre position (3,) of the femur in the pelvis frame."""
-        pin.framesForwardKinematics(self.model, self.data, q)
-        oMf = self.data.oMf[self.head_frame]
-        return oMf.rotation.copy(), oMf.translation.copy()
-
     def kkt_accelerations(self, q, v, force_head, theta_dd, phi, phi_dot,
                           baumgarte_alpha=5.0, baumgarte_beta=5.0):
         """Solve the KKT system for the prescribed-rotation femur.

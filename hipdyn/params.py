@@ -4,49 +4,30 @@ A case is a :class:`Case` made of small frozen sections.  Each field's name
 ends in its SI unit (``head_radius_m``, ``youngs_modulus_Pa``); in CASE.toml the
 same quantity may also be given in a common engineering unit by changing the
 suffix (``radial_clearance_um = 50``, ``youngs_modulus_GPa = 375``) and is
-converted on reading.  Unknown keys are rejected with the closest known key.
+converted on reading (:mod:`hipdyn.case_keys`).  Unknown keys are rejected with
+the closest known key; the physical checks are :mod:`hipdyn.validation`.
 
 Material couples are named parameter sets with citations
-(:data:`COUPLES`); ``material.couple = "..."`` fills the material section.
+(:data:`hipdyn.couples.COUPLES`); ``material.couple = "..."`` fills the material
+section and brings the keys the couple carries.  :func:`merge_layers` is the one
+rule by which layers of case keys (a case file under the command line, a sweep's
+base and points, :meth:`Case.replace`'s changes) and a couple's keys combine.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import difflib
-import math
-import tomllib
-from contextlib import suppress
+from collections.abc import Iterable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from hipdyn.contact.laws import DAMPING, NORMAL_CONTACT
-from hipdyn.contact.laws import FRICTION_LAWS as _FRICTION
-from hipdyn.couples import Material, check_transition, couple_for
+from hipdyn.case_keys import coerce_value, key_in_users_unit, read_toml, resolve_key, toml_value
+from hipdyn.couples import Material, couple_for
 from hipdyn.errors import CaseError
 from hipdyn.errors import unknown_name as _unknown
-from hipdyn.microseparation import Microseparation, validate_microseparation
-from hipdyn.orientation import check_angles
-from hipdyn.wear.archard import WEAR_PRESSURE
-from hipdyn.wear.laws import WEAR_LAWS, check_law_pressure
-
-# Unit suffixes accepted in CASE.toml: suffix -> (SI suffix, factor to SI).
-UNIT_ALIASES: dict[str, tuple[str, float]] = {
-    "mm": ("m", 1e-3),
-    "um": ("m", 1e-6),
-    "nm": ("m", 1e-9),
-    "cm": ("m", 1e-2),
-    "MPa": ("Pa", 1e6),
-    "GPa": ("Pa", 1e9),
-    "g": ("kg", 1e-3),
-    "ms": ("s", 1e-3),
-    "mm_per_s": ("m_per_s", 1e-3),
-    "um_per_s": ("m_per_s", 1e-6),
-    "mm3_per_N_m": ("m2_per_N", 1e-9),
-    "mPa_s": ("Pa_s", 1e-3),
-    "N_per_mm": ("N_per_m", 1e3),
-}
+from hipdyn.microseparation import Microseparation
+from hipdyn.validation import AUTO_PRESSURE, validate
 
 
 @dataclass(frozen=True)
@@ -273,18 +254,6 @@ SECTIONS: dict[str, type] = {
     "microseparation": Microseparation,
 }
 
-# law names come from the one registry of each family
-DAMPING_LAWS = tuple(DAMPING)
-FRICTION_LAWS = tuple(_FRICTION)
-RUN_MODES = ("dynamic", "quasistatic")
-CONTACT_MODELS = tuple(NORMAL_CONTACT)
-RUN_PATHS = ("reduced", "kkt")
-PRESSURE_MODES = tuple(WEAR_PRESSURE)
-ENTRAINING_VELOCITIES = ("gait", "slip")
-SLIDING_DEFINITIONS = ("material", "contact-point")
-LAMBDA_FACTORS = ("none", "regime")
-
-
 #: both elastic moduli at least this: a hard-on-hard couple (metal, ceramic) [Pa]
 HARD_MODULUS_PA = 50e9
 
@@ -314,7 +283,7 @@ class Case:
         the Hertz patch (``"hertz"``) for a polyethylene liner, whose solved
         foundation path is slower and less tested.
         """
-        if self.wear.pressure != "auto":
+        if self.wear.pressure != AUTO_PRESSURE:
             return self.wear.pressure
         m = self.material
         hard = min(m.head_youngs_modulus_Pa, m.cup_youngs_modulus_Pa) >= HARD_MODULUS_PA
@@ -326,7 +295,7 @@ class Case:
         Setting ``material={"couple": NAME}`` also sets the keys the couple carries
         (radial clearance, contact model, liner thickness) unless the same call gives them.
         """
-        changes = with_couple_defaults(changes, "override")
+        changes = merge_layers([changes], "override")
         new = {}
         for section, values in changes.items():
             if section not in SECTIONS:
@@ -350,49 +319,9 @@ class Case:
                 if value is None:  # unset optional value: TOML has no null
                     lines.append(f"# {key}: not set (the default applies)")
                     continue
-                lines.append(f"{key} = {_toml_value(value)}")
+                lines.append(f"{key} = {toml_value(value)}")
             lines.append("")
         return "\n".join(lines)
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if isinstance(value, float):
-        return repr(value)
-    return str(value)
-
-
-def _with_users_unit(key: str, names: set[str]) -> str | None:
-    """The closest field of ``names`` spelt in the unit suffix the user wrote, for the
-    "did you mean" hint (``radial_clearence_um`` → ``radial_clearance_um``)."""
-    for alias, (si, _) in sorted(UNIT_ALIASES.items(), key=lambda kv: -len(kv[0])):
-        if key.endswith("_" + alias):
-            stems = {n[: -len(si)]: n for n in names if n.endswith("_" + si)}
-            close = difflib.get_close_matches(key[: -len(alias)], list(stems), n=1, cutoff=0.5)
-            if close:
-                return close[0] + alias
-    return None
-
-
-def resolve_key(key: str, names: set[str]) -> tuple[str, float]:
-    """Map a user key (maybe in another unit suffix) to the SI field name and factor.
-
-    Raises KeyError when ``key`` names no field of ``names``.
-    """
-    if key in names:
-        return key, 1.0
-    for alias, (si, factor) in sorted(UNIT_ALIASES.items(), key=lambda kv: -len(kv[0])):
-        suffix = "_" + alias
-        if key.endswith(suffix):
-            candidate = key[: -len(suffix)] + "_" + si
-            if candidate in names:
-                return candidate, factor
-    raise KeyError(key)
 
 
 #: ``[material]`` shorthands that set both surfaces' ``{side}_{key}`` (a per-surface key wins)
@@ -409,27 +338,67 @@ def section_field_types(section: str) -> dict[str, str]:
     return types
 
 
-def with_couple_defaults(data: dict[str, Any], where: str) -> dict[str, Any]:
-    """``data`` with the keys its ``material.couple`` carries added beneath the given ones.
+def merge_layers(layers: Iterable[dict[str, Any]], where: str) -> dict[str, Any]:
+    """One case dictionary from layers of ``{section: {key: value}}``, later layers winning.
 
-    A couple brings its radial clearance, contact model and liner thickness; a key that
-    ``data`` gives for the same field (in any unit spelling) wins.
+    The one rule for every layered case input: a case file under the command line's
+    options, a sweep's base file, ``[base]``, entry and grid point, the changes of
+    :meth:`Case.replace`.
+
+    * A key replaces an earlier layer's value of the same field, in any unit spelling
+      (``radial_clearance_um`` replaces ``radial_clearance_m``).
+    * ``material.couple`` replaces the ``[material]`` keys of the earlier layers; the
+      material keys of its own layer and of later ones apply on top of the couple.
+    * The keys the last couple carries (its radial clearance, contact model, liner
+      thickness, ...: :meth:`hipdyn.couples.Couple.case_defaults`) fill the fields that
+      no layer gives.
+
+    Unknown sections and keys, and sections that are not tables, pass through: building
+    the case reports them (with the closest known name).
+
+    Raises
+    ------
+    CaseError
+        An unknown couple name, prefixed by ``where``.
     """
-    mat = data.get("material")
-    if not isinstance(mat, dict) or not isinstance(mat.get("couple"), str):
-        return data
-    out = dict(data)
-    for section, defaults in couple_for(mat["couple"], where).case_defaults().items():
+    out: dict[str, Any] = {}
+    for layer in layers:
+        material = layer.get("material")
+        if isinstance(material, dict) and "couple" in material:
+            out["material"] = {}
+        for section, values in layer.items():
+            if not isinstance(values, dict):
+                out[section] = values
+                continue
+            if not isinstance(out.get(section), dict):
+                out[section] = {}
+            merged = out[section]
+            names = set(section_field_types(section)) if section in SECTIONS else set()
+            for key, value in values.items():
+                target = _field_of(key, names)
+                if target is not None:
+                    for other in [k for k in merged if _field_of(k, names) == target]:
+                        del merged[other]
+                merged[key] = value
+    material = out.get("material")
+    if not isinstance(material, dict) or not isinstance(material.get("couple"), str):
+        return out
+    for section, carried in couple_for(material["couple"], where).case_defaults().items():
         given = out.get(section, {})
         if not isinstance(given, dict):
             continue  # reported by _build_section
         names = {f.name for f in fields(SECTIONS[section])}
-        explicit = set()
-        for key in given:
-            with suppress(KeyError):  # reported by _build_section with the closest key
-                explicit.add(resolve_key(key, names)[0])
-        out[section] = {**{k: v for k, v in defaults.items() if k not in explicit}, **given}
+        explicit = {_field_of(key, names) for key in given}
+        out[section] = {**{k: v for k, v in carried.items() if k not in explicit}, **given}
     return out
+
+
+def _field_of(key: str, names: set[str]) -> str | None:
+    """The field of ``names`` that ``key`` sets (in any unit spelling), or None."""
+    try:
+        return resolve_key(key, names)[0]
+    except KeyError:  # reported by _build_section with the closest key
+        return None
 
 
 def _build_section(name: str, values: dict[str, Any], base, where: str):
@@ -445,7 +414,7 @@ def _build_section(name: str, values: dict[str, Any], base, where: str):
             field_name, factor = resolve_key(key, names)
         except KeyError:
             raise CaseError(_unknown(f"key in [{name}]", key, names, where,
-                                     _with_users_unit(key, names))) from None
+                                     key_in_users_unit(key, names))) from None
         kwargs[field_name] = coerce_value(value, factor, types[field_name],
                                           f"{where}: {name}.{key}")
     if name == "material":
@@ -461,42 +430,11 @@ def _build_section(name: str, values: dict[str, Any], base, where: str):
     return dataclasses.replace(base, **kwargs)
 
 
-def coerce_value(value: Any, factor: float, typ: str, where: str):
-    """Check ``value`` against the field type name ``typ`` and convert it to SI.
-
-    Raises CaseError naming ``where`` when the type is wrong or the number is not finite.
-    """
-    if value is None and typ.endswith("| None"):  # an optional value left unset
-        return None
-    if typ == "str":
-        if not isinstance(value, str):
-            raise CaseError(f"{where}: expected a text value in quotes, got {value!r}")
-        return value
-    if typ == "bool":
-        if not isinstance(value, bool):
-            raise CaseError(f"{where}: expected true or false, got {value!r}")
-        return value
-    if typ == "int":
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise CaseError(f"{where}: expected a whole number, got {value!r}")
-        return value
-    if typ.startswith("tuple"):
-        if not isinstance(value, (list, tuple)) or len(value) != 3:
-            raise CaseError(f"{where}: expected a list of three numbers, got {value!r}")
-        return tuple(coerce_value(v, factor, "float", where) for v in value)
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise CaseError(f"{where}: expected a number, got {value!r}")
-    out = float(value) * factor
-    if not math.isfinite(out):
-        raise CaseError(f"{where}: expected a finite number, got {value!r}")
-    return out
-
-
 def case_from_dict(data: dict[str, Any], where: str = "case") -> Case:
     """Build and validate a :class:`Case` from nested dictionaries."""
     case = Case()
     new = {}
-    data = with_couple_defaults(data, where)
+    data = merge_layers([data], where)
     for section, values in data.items():
         if section not in SECTIONS:
             raise CaseError(_unknown("section", section, SECTIONS, where))
@@ -505,29 +443,6 @@ def case_from_dict(data: dict[str, Any], where: str = "case") -> Case:
         return validate(dataclasses.replace(case, **new))
     except CaseError as exc:
         raise CaseError(f"{where}: {exc}") from None
-
-
-def read_toml(path: str | Path, kind: str = "case") -> tuple[str, dict]:
-    """Text and parsed content of a TOML input file (a case, a sweep ...).
-
-    Raises
-    ------
-    CaseError
-        Missing or unreadable file, or a TOML syntax error (with its line and
-        column), naming the file.
-    """
-    path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except FileNotFoundError:
-        raise CaseError(f"{path}: no such {kind} file; give the path of a "
-                        f"{kind.upper()}.toml") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CaseError(f"{path}: cannot read the {kind} file as UTF-8 text ({exc})") from None
-    try:
-        return text, tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CaseError(f"{path}: not valid TOML: {exc}; fix that line and run again") from None
 
 
 def load_case(path: str | Path) -> Case:
@@ -542,191 +457,3 @@ def load_case(path: str | Path) -> Case:
     return case_from_dict(read_toml(path, "case")[1], str(path))
 
 
-def _require(cond: bool, msg: str) -> None:
-    if not cond:
-        raise CaseError(msg)
-
-
-def validate(case: Case) -> Case:
-    """Check that a case is physically possible; return it unchanged.
-
-    Raises
-    ------
-    CaseError
-        Naming the parameter, its value and the admissible range.
-    """
-    g, m, c, f, b, i = (case.geometry, case.material, case.contact, case.friction,
-                        case.body, case.integrator)
-    _require(g.head_radius_m > 0, f"geometry.head_radius_m = {g.head_radius_m}: must be > 0")
-    _require(g.head_radius_m < 0.1,
-             f"geometry.head_radius_m = {g.head_radius_m} m: heads are 0.011–0.03 m; "
-             "did you give millimetres? use head_radius_mm")
-    _require(g.radial_clearance_m > 0,
-             f"geometry.radial_clearance_m = {g.radial_clearance_m}: must be > 0 "
-             "(the cup must be larger than the head)")
-    _require(g.radial_clearance_m < 0.1 * g.head_radius_m,
-             f"geometry.radial_clearance_m = {g.radial_clearance_m} m is larger than 10 % of the "
-             "head radius; clearances are 1e-5–5e-4 m (did you mean radial_clearance_um?)")
-    _require(90 < g.bearing_arc_deg < 180,
-             f"geometry.bearing_arc_deg = {g.bearing_arc_deg}: must be in (90, 180) (the "
-             "angle the cup's spherical bearing surface subtends; liners have 150–175°)")
-    _require(g.rim_edge_radius_m > 0,
-             f"geometry.rim_edge_radius_m = {g.rim_edge_radius_m} m: must be > 0 (the radius "
-             "rounding the cup's rim; a sharp corner has no resolvable edge pressure; liners "
-             "have 0.2–4 mm, e.g. rim_edge_radius_mm = 1)")
-    _require(g.rim_edge_radius_m <= 0.25 * g.head_radius_m,
-             f"geometry.rim_edge_radius_m = {g.rim_edge_radius_m} m: must be at most a "
-             "quarter of the head radius (rim edge radii are 0.2–4 mm; did you give "
-             "millimetres? use rim_edge_radius_mm)")
-    check_angles(g.cup_inclination_deg, g.cup_anteversion_deg, g.cup_angle_convention)
-    validate_material(m, case.wear.pressure)
-    _require(c.damping in DAMPING_LAWS, _unknown("damping law", c.damping, DAMPING_LAWS,
-                                                  "contact.damping"))
-    _require(0 <= c.damping_ratio <= 10,
-             f"contact.damping_ratio = {c.damping_ratio}: must be in [0, 10] (ζ of the "
-             "viscous damping law; 1 is critical damping)")
-    _require(0 <= c.tangential_damping_ratio <= 10,
-             f"contact.tangential_damping_ratio = {c.tangential_damping_ratio}: must be in "
-             "[0, 10] (ζ_t of the head centre's tangential damping; 0 switches it off)")
-    _require(0 < c.restitution_coefficient <= 1,
-             f"contact.restitution_coefficient = {c.restitution_coefficient}: must be in (0, 1]")
-    _require(c.impact_velocity_floor_m_per_s > 0,
-             "contact.impact_velocity_floor_m_per_s must be > 0")
-    _require(c.model in CONTACT_MODELS, _unknown("contact model", c.model, CONTACT_MODELS,
-                                                 "contact.model"))
-    _require(0 < c.liner_thickness_m < g.head_radius_m,
-             f"contact.liner_thickness_m = {c.liner_thickness_m}: must be > 0 and below the "
-             "head radius (liners are 3–12 mm; use liner_thickness_mm)")
-    _require(not (c.model == "elastic-foundation" and case.run.mode == "quasistatic"),
-             "run.mode = 'quasistatic' supports contact.model = 'hertz' only")
-    _require(0 <= c.initial_gap_m < g.radial_clearance_m,
-             f"contact.initial_gap_m = {c.initial_gap_m}: must be in [0, radial clearance)")
-    _require(f.law in FRICTION_LAWS, _unknown("friction law", f.law, FRICTION_LAWS,
-                                              "friction.law"))
-    _require(0 <= f.kinetic_coefficient <= f.static_coefficient <= 2,
-             f"friction: need 0 <= kinetic ({f.kinetic_coefficient}) <= static "
-             f"({f.static_coefficient}) <= 2")
-    for name in ("stribeck_velocity_m_per_s", "regularisation_velocity_m_per_s",
-                 "ambrosio_v0_m_per_s", "threlfall_v0_m_per_s"):
-        _require(getattr(f, name) > 0, f"friction.{name} must be > 0")
-    _require(f.ambrosio_v1_m_per_s > f.ambrosio_v0_m_per_s,
-             "friction.ambrosio_v1_m_per_s must exceed ambrosio_v0_m_per_s")
-    _require(f.stribeck_exponent > 0, "friction.stribeck_exponent must be > 0")
-    _require(0 <= f.full_film_coefficient <= f.boundary_coefficient <= 2,
-             f"friction: need 0 <= full_film_coefficient ({f.full_film_coefficient}) <= "
-             f"boundary_coefficient ({f.boundary_coefficient}) <= 2")
-    _require(0.01 <= b.mass_kg <= 50, f"body.mass_kg = {b.mass_kg}: expected 0.01–50 kg")
-    _require(case.gait.period_s > 0, "gait.period_s must be > 0")
-    _require(i.atol_position_m > 0 and i.atol_velocity_m_per_s > 0 and 0 < i.rtol < 1,
-             "integrator tolerances must be > 0 (and rtol < 1)")
-    _require(1e-5 <= i.output_interval_s <= 0.1,
-             f"integrator.output_interval_s = {i.output_interval_s:g}: must be in [1e-5, 0.1] s "
-             "(1e-3 samples a 1 s cycle 1000 times)")
-    _require(i.max_step_s > 0, "integrator.max_step_s must be > 0")
-    _require(1000 <= i.max_steps_per_cycle <= 1_000_000_000,
-             f"integrator.max_steps_per_cycle = {i.max_steps_per_cycle}: must be in [1000, 1e9]")
-    _require(0 < i.min_step_s <= i.initial_step_s <= i.max_step_s,
-             "integrator: need 0 < min_step_s <= initial_step_s <= max_step_s")
-    _require(i.baumgarte_alpha_per_s >= 0 and i.baumgarte_beta_per_s >= 0,
-             "integrator.baumgarte_alpha_per_s and baumgarte_beta_per_s must be >= 0")
-    w = case.wear
-    _require(w.horizon_Mc > 0 and 0 < w.update_interval_Mc <= w.horizon_Mc,
-             f"wear: need 0 < update_interval_Mc ({w.update_interval_Mc}) <= horizon_Mc "
-             f"({w.horizon_Mc})")
-    _require(w.horizon_Mc / w.update_interval_Mc <= 10_000,
-             "wear: more than 10 000 geometry updates; raise update_interval_Mc")
-    _require(0 <= w.warmup_cycles <= 100,
-             f"wear.warmup_cycles = {w.warmup_cycles}: must be in 0–100")
-    _require(1 <= w.cell_level <= 5, f"wear.cell_level = {w.cell_level}: must be 1–5 "
-             "(icosphere level of the cells that find the contact patch)")
-    _require(3 <= w.mesh_level <= 8, f"wear.mesh_level = {w.mesh_level}: must be 3–8 "
-             "(6 gives ~1.1° node spacing)")
-    _require(w.pressure in PRESSURE_MODES or w.pressure == "auto",
-             _unknown("pressure mode", w.pressure, (*PRESSURE_MODES, "auto"),
-                      "wear.pressure"))
-    _require(w.sliding_definition in SLIDING_DEFINITIONS,
-             _unknown("sliding definition", w.sliding_definition, SLIDING_DEFINITIONS,
-                      "wear.sliding_definition"))
-    _require(w.lambda_factor in LAMBDA_FACTORS,
-             _unknown("λ wear factor", w.lambda_factor, LAMBDA_FACTORS, "wear.lambda_factor"))
-    _require(0 <= w.full_film_wear_multiplier <= 1,
-             f"wear.full_film_wear_multiplier = {w.full_film_wear_multiplier}: must be in [0, 1]")
-    validate_lubrication(case.lubrication)
-    _require(1 <= case.run.cycles <= 1000,
-             f"run.cycles = {case.run.cycles}: must be in 1–1000 (cycles per geometry update)")
-    _require(16 <= w.contact_grid_cells <= 256,
-             f"wear.contact_grid_cells = {w.contact_grid_cells}: must be 16–256 (48 resolves "
-             "a 3.5 mm patch with ~15 cells per radius)")
-    _require(w.solve_every_rows >= 1, "wear.solve_every_rows must be >= 1")
-    _require(w.dynamics_interval_Mc > 0, "wear.dynamics_interval_Mc must be > 0")
-    _require(-1.0 < w.min_amplification < 1.0,
-             f"wear.min_amplification = {w.min_amplification}: must be in (−1, 1) "
-             "(−1 is the stability limit of the update, 0 keeps it monotone)")
-    _require(case.run.mode in RUN_MODES, _unknown("mode", case.run.mode, RUN_MODES, "run.mode"))
-    _require(case.run.path in RUN_PATHS, _unknown("path", case.run.path, RUN_PATHS, "run.path"))
-    validate_microseparation(case.microseparation, g, case.run.mode, case.run.path)
-    return case
-
-
-def validate_material(m: Material, pressure: str) -> None:
-    """Each surface's constants, density, wear law and factor (CaseError naming the key)."""
-    for side in ("head", "cup"):
-        e = getattr(m, f"{side}_youngs_modulus_Pa")
-        nu = getattr(m, f"{side}_poisson_ratio")
-        _require(1e8 <= e <= 2e12,
-                 f"material.{side}_youngs_modulus_Pa = {e:g}: expected 1e8–2e12 Pa "
-                 "(use youngs_modulus_GPa for gigapascals)")
-        _require(0 <= nu < 0.5, f"material.{side}_poisson_ratio = {nu}: must be in [0, 0.5)")
-        rho = m.density(side)
-        _require(300 <= rho <= 25_000,
-                 f"material.{side}_density_kg_per_m3 = {rho:g}: expected 300–25000 kg/m³ "
-                 "(polyethylene ~935, alumina ~3950, CoCrMo ~8300)")
-        law = getattr(m, f"{side}_wear_law")
-        _require(law in WEAR_LAWS, _unknown("wear law", law, WEAR_LAWS,
-                                            f"material.{side}_wear_law"))
-        k = m.factor(side)
-        _require(0 <= k < 1e-12,
-                 f"material.{side}_wear_factor_m2_per_N = {k:g}: must be >= 0 and is "
-                 "1e-19–1e-14 m²/N for hip couples (use "
-                 f"{side}_wear_factor_mm3_per_N_m for mm³/(N·m))")
-        c = getattr(m, f"{side}_wear_area_coefficient")
-        _require(0 <= c < 1e-5,
-                 f"material.{side}_wear_area_coefficient = {c:g}: must be >= 0 (depth per metre "
-                 "slid in contact; polyethylene ~1e-9)")
-        _require(law != "contact-area" or c > 0,
-                 f"material.{side}_wear_area_coefficient must be > 0 for "
-                 f"{side}_wear_law = 'contact-area'")
-    _require(0 < m.cross_shear_reference_ratio <= 0.5,
-             f"material.cross_shear_reference_ratio = {m.cross_shear_reference_ratio}: must be "
-             "in (0, 0.5] (CS of the reference cycle)")
-    _require(0 <= m.cross_shear_floor_fraction <= 1,
-             f"material.cross_shear_floor_fraction = {m.cross_shear_floor_fraction}: must be in "
-             "[0, 1] (k at CS = 0 over k at the reference)")
-    _require(0 < m.cross_shear_saturation_ratio <= 0.5,
-             f"material.cross_shear_saturation_ratio = {m.cross_shear_saturation_ratio}: must be "
-             "in (0, 0.5]")
-    check_transition(m)
-    msg = check_law_pressure(m, pressure)
-    _require(msg is None, msg or "")
-
-
-def validate_lubrication(lub: Lubrication) -> None:
-    _require(lub.viscosity_Pa_s > 0,
-             f"lubrication.viscosity_Pa_s = {lub.viscosity_Pa_s}: must be > 0 (bovine serum "
-             "~0.001-0.002 Pa s; use viscosity_mPa_s for millipascal-seconds)")
-    _require(lub.viscosity_Pa_s < 1.0,
-             f"lubrication.viscosity_Pa_s = {lub.viscosity_Pa_s}: above 1 Pa s; did you give "
-             "millipascal-seconds? use viscosity_mPa_s")
-    r = lub.composite_roughness_m
-    _require(r is None or r > 0,
-             f"lubrication.composite_roughness_m = {r}: must be > 0 (omit it for the couple's "
-             "value; use composite_roughness_nm for nanometres)")
-    _require(r is None or r < 1e-4,
-             f"lubrication.composite_roughness_m = {r} m: above 100 µm; did you give "
-             "nanometres? use composite_roughness_nm")
-    _require(0 < lub.boundary_lambda < lub.full_film_lambda,
-             f"lubrication: need 0 < boundary_lambda ({lub.boundary_lambda}) < "
-             f"full_film_lambda ({lub.full_film_lambda})")
-    _require(lub.entraining_velocity in ENTRAINING_VELOCITIES,
-             _unknown("entraining velocity", lub.entraining_velocity, ENTRAINING_VELOCITIES,
-                      "lubrication.entraining_velocity"))

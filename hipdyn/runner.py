@@ -350,8 +350,8 @@ class CaseRunner:
         fills NaN: the solved schedule checks where the dynamics is re-run and
         at the last update.
         """
+        from hipdyn.contact.lookup import depth_lookup
         from hipdyn.contact.proximity import CupProximity
-        from hipdyn.wear.lookup import depth_lookup
         from hipdyn.wear.running_in import add_warnings, rim_overlap_warning
 
         if not check:

@@ -49,7 +49,7 @@ from hipdyn.layout import DepthGrids, GaitTable, HeadContext, WearSurfaces, Worn
 from hipdyn.microseparation import write_params as write_microseparation
 from hipdyn.model import HipModel
 from hipdyn.params import Case
-from hipdyn.wear.archard import PRESSURE_MODES
+from hipdyn.wear.archard import WEAR_PRESSURE
 from hipdyn.wear.laws import kernel_factors
 from hipdyn.wear.surface import WornSurface, surfaces_for
 
@@ -139,7 +139,7 @@ def kernel_params(case: Case, model: HipModel, worn: bool, wear_on: bool,
     p["worn"] = worn
     p["wear_on"] = wear_on
     p["head_wear_factor_m2_per_N"], p["cup_wear_factor_m2_per_N"] = kernel_factors(case)
-    p["pressure_code"] = (PRESSURE_MODES[case.wear_pressure] if pressure_code is None
+    p["pressure_code"] = (WEAR_PRESSURE[case.wear_pressure].code if pressure_code is None
                           else pressure_code)
     p["max_penetration_m"] = max_penetration_m(case)
     write_rim_params(case, p)
@@ -231,13 +231,11 @@ class Simulation:
     accumulate_wear : bool
         Collect per-node Archard depth during each cycle.
     pressure_mode : int, optional
-        Code of the wear pressure law (default: the case's ``wear.pressure``).
-    cell_level : int, optional
-        Icosphere level of the node cells used to find the patch (default: the
-        case's ``wear.cell_level``).
+        Code of the wear pressure law (default: the case's ``wear.pressure``;
+        the ``code`` of its :data:`hipdyn.wear.archard.WEAR_PRESSURE` law).
     table : WornTable, optional
         The worn-gap force table calibrated on the solver at these surfaces'
-        geometry (:func:`hipdyn.contact.calibrated.worn_table`): the contact
+        geometry (:func:`hipdyn.wear.calibrated.worn_table`): the contact
         kernel takes the normal force from it instead of Hertz on the enlarged
         clearance (or the foundation).  None: the case's contact model alone.
 
@@ -252,14 +250,14 @@ class Simulation:
 
     def __init__(self, case: Case, gait: GaitCycle, head: WornSurface | None = None,
                  cup: WornSurface | None = None, accumulate_wear: bool = False,
-                 pressure_mode: int | None = None, cell_level: int | None = None,
-                 table: WornTable | None = None, _warm: bool = False):
+                 pressure_mode: int | None = None, table: WornTable | None = None,
+                 _warm: bool = False):
         self.case = case
         self.gait = gait
         self.model = HipModel(mass_kg=case.body.mass_kg,
                               gravity_m_per_s2=case.body.gravity_m_per_s2)
         self.head, self.cup = head, cup
-        level = case.wear.cell_level if cell_level is None else cell_level
+        level = case.wear.cell_level
         worn = bool(head is not None and (np.any(head.depth_m) or np.any(cup.depth_m)))
         self.wear_on = bool(accumulate_wear and head is not None)
         self.params = kernel_params(case, self.model, worn, self.wear_on, pressure_mode)

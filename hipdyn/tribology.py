@@ -44,8 +44,9 @@ from __future__ import annotations
 import numpy as np
 
 from hipdyn.errors import CaseError
-from hipdyn.params import LAMBDA_FACTORS, SLIDING_DEFINITIONS, Case
+from hipdyn.params import Case
 from hipdyn.units import CYCLES_PER_MC, M3_TO_MM3, M_TO_MM
+from hipdyn.validation import LAMBDA_FACTORS, SLIDING_DEFINITIONS
 
 __all__ = ["LAMBDA_FACTORS", "SLIDING_DEFINITIONS", "contact_point_sliding",
            "lambda_wear_multiplier", "regime_share", "smoothstep", "tribology_summary",

@@ -75,8 +75,10 @@ def test_bad_option_is_one_line_exit_2(tmp_path):
 
 
 def test_friction_choices_are_the_registry():
-    """The parser's --friction choices (kept import-free) name every registered law."""
-    from hipdyn.cli_options import FRICTION_CHOICES
-    from hipdyn.params import FRICTION_LAWS
+    """The parser's --friction choices are the registry's names."""
+    from hipdyn.cli import build_parser
+    from hipdyn.contact.laws import FRICTION_LAWS
 
-    assert sorted(FRICTION_CHOICES) == sorted(FRICTION_LAWS)
+    run = next(a for a in build_parser()._subparsers._group_actions[0].choices["run"]._actions
+               if a.dest == "friction")
+    assert list(run.choices) == list(FRICTION_LAWS)

@@ -9,12 +9,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import gait_cli_args
 
 from hipdyn.errors import GaitError
 from hipdyn.gait import BUILTIN, load_gait
 from hipdyn.gait.options import gait_from_args, parse_window
 from hipdyn.gait.show import gait_show
-from hipdyn.testing import gait_cli_args
 
 DATA = Path(__file__).resolve().parents[1] / "gait_data"
 KIN = str(DATA / "opensim_subject01" / "subject01_walk1_Kinematics.sto")

@@ -7,6 +7,7 @@ import re
 
 import numpy as np
 import pytest
+from helpers import gait_cli_args
 
 from hipdyn.errors import GaitError
 from hipdyn.gait import iso14242_1, load_gait
@@ -20,7 +21,6 @@ from hipdyn.gait.orthoload_files import (
 )
 from hipdyn.gait.show import gait_show
 from hipdyn.params import case_from_dict
-from hipdyn.testing import gait_cli_args
 
 openpyxl = pytest.importorskip("openpyxl")
 

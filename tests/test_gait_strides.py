@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import gait_cli_args
 
 from hipdyn.errors import GaitError
 from hipdyn.gait import GaitTrial
@@ -22,7 +23,6 @@ from hipdyn.gait.seam import SPLINE_TOLERANCE, close_seam
 from hipdyn.gait.show import gait_show
 from hipdyn.gait.strides import find_strides, flexion_maxima
 from hipdyn.params import case_from_dict
-from hipdyn.testing import gait_cli_args
 
 ROOT = Path(__file__).resolve().parents[1]
 RAW = ROOT / "gait_data" / "opensim_subject01"

@@ -6,9 +6,10 @@ import math
 
 import numpy as np
 import pytest
+from helpers import gap_at_head_nodes, linearised_gap
 from scipy.spatial.transform import Rotation
 
-from hipdyn.contact.gap import gap_at_directions, gap_at_head_nodes, linearised_gap
+from hipdyn.contact.gap import gap_at_directions
 from hipdyn.params import Case
 from hipdyn.runner import surfaces_for
 from hipdyn.wear.solved import SolvedWear

@@ -7,8 +7,9 @@ import math
 
 import numpy as np
 import pytest
+from helpers import gap_at_head_nodes
 
-from hipdyn.contact.gap import ContactGrid, gap_at_head_nodes, gap_on_grid
+from hipdyn.contact.gap import ContactGrid, gap_on_grid
 from hipdyn.contact.rim import CupRim, profile_radius
 from hipdyn.mesh import cup_axis, cup_with_rim
 from hipdyn.params import Case

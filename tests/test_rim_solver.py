@@ -233,11 +233,9 @@ def _band_tiling(res, spacing):
 def test_band_pressure_onto_nodes_keeps_the_force(spacing):
     """Nodes tiling the band read its pressure averaged over their footprints: Σ p̄ A = F,
     for nodes finer than the band (5 µm) and coarser than its width (0.25 mm, mesh level 6)."""
-    from hipdyn.contact.rim_solver import (
-        band_node_peak_pressure,
-        band_node_pressure,
-        profile_coordinates,
-    )
+    from helpers import band_node_peak_pressure
+
+    from hipdyn.contact.rim_solver import band_node_pressure, profile_coordinates
 
     rim, e = _reference(1e-3)
     res = RimSolver(rim, RH, ESTAR).solve(e, 1000.0)

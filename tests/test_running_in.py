@@ -86,8 +86,8 @@ def test_increment_filter_keeps_volume_and_patch_shape(case):
 
 def test_calibrated_law_matches_the_solver_on_worn_surfaces(iso_gait):
     """The RHS table reproduces the solver's force within 2 % off its nodes (item 3)."""
-    from hipdyn.contact.calibrated import FIT_FRACTIONS, build_table, table_arrays, table_contact
     from hipdyn.runner import surfaces_for
+    from hipdyn.wear.calibrated import FIT_FRACTIONS, build_table, table_arrays, table_contact
     from hipdyn.wear.solved import CycleKinematics, SolvedWear
 
     case = Case().replace(friction={"law": "none"}, wear={"mesh_level": 5})

@@ -161,8 +161,7 @@ def test_impossible_combination_becomes_a_failed_case_not_an_error():
     ({"geometry.radial_clearance_um": [20, 20.0]}, "value 20.0 is listed twice"),
     ({"geometry.radial_clearance_um": [20], "geometry.radial_clearance_m": [1e-4]},
      "set the same parameter"),
-    ({"gait": ["iso14242-2"]}, "gait 'iso14242-2' is neither a built-in cycle nor an existing "
-                               "file; did you mean 'iso14242-1'?"),
+    ({"gait": ["iso14242-2"]}, "unknown gait 'iso14242-2'; did you mean 'iso14242-1'?"),
 ])
 def test_bad_grid_names_the_key_and_what_to_do(grid, expected):
     with pytest.raises(CaseError) as exc:

@@ -6,8 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from hipdyn.testing import approx_rel, implicit_tolerances
+from helpers import approx_rel, implicit_tolerances
 
 TESTS = Path(__file__).resolve().parent
 

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from helpers import hertz_closed_form
 
 from hipdyn.contact.laws import HertzContact
 from hipdyn.couples import COUPLES
@@ -14,7 +15,6 @@ from hipdyn.params import Case
 from hipdyn.results import load_results
 from hipdyn.runner import run_case, surfaces_for
 from hipdyn.simulate import kernel_params
-from hipdyn.testing import hertz_closed_form
 from hipdyn.wear.archard import archard_step
 
 _NO_DEPTH = DepthGrids(np.zeros((2, 2)), np.zeros((2, 2)))

@@ -3,7 +3,7 @@
 A constant load fixed in the pelvis and a sinusoidal flexion θ(t) = θ0 + A sin(2πt/T)
 about the pelvis z axis: the Hertz patch stays put on the cup (centre n = +y) while
 the head slides under it.  Then, with Hertz quantities computed here from the raw
-moduli (``hipdyn.testing.hertz_closed_form``, not hipdyn's law classes):
+moduli (``hertz_closed_form`` of tests/helpers.py, not hipdyn's law classes):
 
 * a cup node u inside the patch wears ``k p(ρ) R |ẑ × u| · 4A`` per cycle, with
   ``p = p0 √(1 − ρ²/a²)`` (Hertz), ``2p0/3`` (mean mode) or ``p0`` (peak mode);
@@ -22,12 +22,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import hertz_closed_form
 
 from hipdyn.gait import GaitCycle
 from hipdyn.params import Case
 from hipdyn.results import load_results
 from hipdyn.runner import run_case
-from hipdyn.testing import hertz_closed_form
 
 FORCE_N = 2000.0
 AMPLITUDE_RAD = 0.5

@@ -12,12 +12,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hipdyn.contact.calibrated import build_table, worn_table
 from hipdyn.contact.laws import HertzContact
 from hipdyn.dynamics import head_rhs
 from hipdyn.layout import N_COLUMNS
 from hipdyn.params import Case
 from hipdyn.simulate import Simulation
+from hipdyn.wear.calibrated import build_table, worn_table
 from hipdyn.wear.running_in import TABLE_ROWS
 from hipdyn.wear.schedule import quasistatic_running_in
 from hipdyn.wear.solved import CycleKinematics, SolvedWear
@@ -105,7 +105,7 @@ def test_a_degenerate_row_is_repaired_to_a_bounded_law():
     """Approaches that do not grow with the load (or are <= 0) would divide by zero in the
     kernel's log-log interpolation or extrapolate without bound: the row is continued with
     F ∝ δ^1.5, and a healthy row is left alone."""
-    from hipdyn.contact.calibrated import MAX_LOCAL_EXPONENT, _increasing_log_approach
+    from hipdyn.wear.calibrated import MAX_LOCAL_EXPONENT, _increasing_log_approach
 
     forces = np.array([300.0, 1000.0, 2000.0, 3000.0])
     healthy = (forces / 3000.0) ** (2.0 / 3.0) * 3e-6

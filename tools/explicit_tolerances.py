@@ -19,7 +19,8 @@ import ast
 import sys
 from pathlib import Path
 
-from hipdyn.testing import EXEMPT, REQUIRED_KEYWORD
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from helpers import EXEMPT, REQUIRED_KEYWORD
 
 
 def _edits(text: str) -> list[tuple[int, int, str]]:

@@ -37,8 +37,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from hipdyn.contact.lookup import depth_lookup
 from hipdyn.contact.rim import profile_radius
-from hipdyn.wear.lookup import depth_lookup
 
 
 def tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -107,43 +107,6 @@ def gap_at_directions(dirs, e, r, grid_cup, grid_head, r_cup, r_head, worn, rim=
     """
     rim = rim if isinstance(rim, np.ndarray) else rim_array(rim)
     return _gap_at_directions(dirs, e, r, grid_cup, grid_head, r_cup, r_head, worn, rim)
-
-
-@numba.njit(cache=True)
-def _gap_at_head_nodes(dirs, depth, e, r, grid_cup, r_cup, r_head, worn, rim):
-    out = np.empty(dirs.shape[0])
-    for i in range(dirs.shape[0]):
-        vx = r[0, 0] * dirs[i, 0] + r[0, 1] * dirs[i, 1] + r[0, 2] * dirs[i, 2]
-        vy = r[1, 0] * dirs[i, 0] + r[1, 1] * dirs[i, 1] + r[1, 2] * dirs[i, 2]
-        vz = r[2, 0] * dirs[i, 0] + r[2, 1] * dirs[i, 1] + r[2, 2] * dirs[i, 2]
-        rad = r_head - depth[i]
-        qx, qy, qz = e[0] + rad * vx, e[1] + rad * vy, e[2] + rad * vz
-        q = math.sqrt(qx * qx + qy * qy + qz * qz)
-        rho = _cup_radius(qx / q, qy / q, qz / q, r_cup, rim)
-        if worn:
-            rho += depth_lookup(grid_cup, qx / q, qy / q, qz / q)
-        out[i] = rho - q
-    return out
-
-
-def gap_at_head_nodes(dirs, depth, e, r, grid_cup, r_cup, r_head, worn, rim=None):
-    """Exact gap [m] at head nodes (femur-frame directions ``dirs`` (m, 3), node depths).
-
-    The worn head point ``Q = e + (R_head − h_i) R v_i`` against the cup along Q's
-    direction: ``g = ρ(Q̂) + h_cup(Q̂) − |Q|``, ρ the cup profile's radius
-    (``rim`` as in :func:`gap_at_directions`).
-    """
-    rim = rim if isinstance(rim, np.ndarray) else rim_array(rim)
-    return _gap_at_head_nodes(dirs, depth, e, r, grid_cup, r_cup, r_head, worn, rim)
-
-
-def linearised_gap(dirs, e, r, grid_cup, grid_head, clearance_m) -> np.ndarray:
-    """``c + h_cup(u) + h_head(Rᵀu) − e·u`` at cup directions (m, 3) [m] (for comparison)."""
-    out = clearance_m - dirs @ np.asarray(e)
-    for i, u in enumerate(dirs):
-        hu = np.asarray(r).T @ u
-        out[i] += depth_lookup(grid_cup, *u) + depth_lookup(grid_head, *hu)
-    return out
 
 
 @dataclass

@@ -11,7 +11,7 @@ the penetration is ``δ = |e| − c_eff(n)`` with the locally worn clearance
 ``c_eff(n) = c + h_cup(n) + h_head(Rᵀn)``.  The force on the head is
 ``−F_N n + F_T``.  With a :class:`hipdyn.layout.WornTable` (``table``) the
 elastic force and approach come instead from the force table calibrated on the
-worn-gap solver at the current geometry (:func:`hipdyn.contact.calibrated.table_contact`).
+worn-gap solver at the current geometry (:func:`hipdyn.wear.calibrated.table_contact`).
 
 The cup's bearing sphere ends at the rim (:mod:`hipdyn.contact.rim`).  A head
 centre outside the bearing cone touches the rounded rim edge instead: there
@@ -32,16 +32,14 @@ import numba
 
 from hipdyn.cells import cap_candidates
 from hipdyn.contact.laws import (
-    FRICTION_LUBRICATED,
     friction_coefficient,
-    lubricated_coefficient,
     normal_force,
     tangential_damping_coefficient,
     viscous_damping_coefficient,
 )
+from hipdyn.contact.lookup import depth_lookup, head_depth_lookup
 from hipdyn.contact.rim import ON_EDGE, ON_SPHERE, rim_contact
 from hipdyn.contact.table_law import table_contact
-from hipdyn.wear.lookup import depth_lookup, head_depth_lookup
 
 
 @numba.njit(cache=True)
@@ -147,12 +145,6 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
     stiffness, chi = p.hertz_stiffness_N_per_m1_5, p.damping_chi
     v_floor = p.impact_velocity_floor_m_per_s
     zn, zt = p.normal_damping_scale_sqrt_kg, p.tangential_damping_scale_sqrt_kg
-    fric, mu_s, mu_k = p.friction_code, p.static_coefficient, p.kinetic_coefficient
-    v_s, p_exp = p.stribeck_velocity_m_per_s, p.stribeck_exponent
-    v_eps = p.regularisation_velocity_m_per_s
-    av0, av1, tv0 = p.ambrosio_v0_m_per_s, p.ambrosio_v1_m_per_s, p.threlfall_v0_m_per_s
-    film_a, lam_b, lam_f = p.film_lambda_coefficient, p.boundary_lambda, p.full_film_lambda
-    mu_b, mu_f = p.boundary_coefficient, p.full_film_coefficient
     rax, ray, raz = p.rim_axis_x, p.rim_axis_y, p.rim_axis_z
     r_cup, rcos, rsin, r_edge = p.cup_radius_m, p.rim_cos_half_angle, p.rim_sin_half_angle, \
         p.rim_edge_radius_m
@@ -287,16 +279,13 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
     slip = math.sqrt(sx * sx + sy * sy + sz * sz)
     st.slip_speed_m_per_s = slip
     if slip > 0.0 and fn > 0.0:
-        if fric == FRICTION_LUBRICATED:
-            # entraining speed |ω × n| R_head / 2 (the cup is still), as hipdyn.lubrication
-            wx = om[1] * nz - om[2] * ny
-            wy = om[2] * nx - om[0] * nz
-            wz = om[0] * ny - om[1] * nx
-            u = 0.5 * rh * math.sqrt(wx * wx + wy * wy + wz * wz)
-            mu = lubricated_coefficient(film_a, lam_b, lam_f, mu_b, mu_f, v_eps, u, fn, slip)
-        else:
-            mu = friction_coefficient(fric, mu_s, mu_k, v_s, p_exp, v_eps, av0, av1, tv0,
-                                      slip)
+        # entraining speed |ω × n| R_head / 2 (the cup is still), as hipdyn.lubrication
+        wx = om[1] * nz - om[2] * ny
+        wy = om[2] * nx - om[0] * nz
+        wz = om[0] * ny - om[1] * nx
+        u = 0.5 * rh * math.sqrt(wx * wx + wy * wy + wz * wz)
+        # the case's friction law (friction_code) reads its numbers from the record by name
+        mu = friction_coefficient(p, slip, fn, u)
         st.friction_coefficient = mu
         g = -mu * fn / slip
         ft[0], ft[1], ft[2] = g * sx, g * sy, g * sz

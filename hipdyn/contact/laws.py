@@ -4,19 +4,22 @@ Contract shared by every law
 ----------------------------
 * A law is a small class built from the case (``from_case``), with a ``name``
   (the CASE.toml spelling).  Friction laws also carry an integer ``code`` that
-  selects the same law inside the compiled kernel :func:`friction_coefficient`.
+  selects the same law inside the compiled kernel :func:`friction_coefficient`,
+  which reads each law's numbers from the parameter record by field name.
 * Its Python methods evaluate the law on arrays by calling the compiled
   kernels, so what the tests check is exactly what the hot loop runs.
 * It writes its own numbers into the kernel parameter record by field name
   (``write_params``); no slot order to keep.
 * SI units throughout: m, m/s, N, Pa.
 * ``case`` arguments are :class:`hipdyn.params.Case`; they carry no type
-  annotation because params imports these registries (an annotation import,
-  even under ``TYPE_CHECKING``, would make an import circle).
+  annotation: the case comes after the laws in the layers (docs/architecture.md),
+  and an annotation import, even under ``TYPE_CHECKING``, would run against them.
 * It is registered in this module's registry of its family
   (:data:`NORMAL_CONTACT`, :data:`DAMPING`, :data:`FRICTION_LAWS`); the case
-  validation (:mod:`hipdyn.params`) reads the allowed names from there, so a
-  new law is one class here (plus, for friction, its branch in the kernel).
+  validation (:mod:`hipdyn.validation`), the command line and sweeps read the
+  allowed names from there, so a new law is one class here (plus, for friction,
+  its branch in :func:`friction_coefficient` and any new fields in
+  :data:`hipdyn.layout.PARAMS`).
 
 Normal-contact models
 ---------------------
@@ -49,7 +52,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from hipdyn.layout import Foundation
+from hipdyn.layout import Foundation, new_params
 from hipdyn.roughness import composite_roughness_m
 
 
@@ -90,8 +93,7 @@ def tangential_damping_coefficient(scale_sqrt_kg, normal_force_N, centre_offset_
 FRICTION_NONE, FRICTION_STRIBECK, FRICTION_AMBROSIO, FRICTION_THRELFALL = 0, 1, 2, 3
 FRICTION_LUBRICATED = 4
 
-#: the Hamrock–Dowson film formula's constants (those of hipdyn.lubrication, which this
-#: module cannot import: the case validation imports it; a test checks they agree)
+#: the Hamrock–Dowson film formula's constants (hipdyn.lubrication reads them from here)
 FILM_COEFFICIENT, FILM_SPEED_EXPONENT, FILM_LOAD_EXPONENT = 2.8, 0.65, -0.21
 
 
@@ -113,12 +115,22 @@ def lubricated_coefficient(film_coef, lam_b, lam_f, mu_b, mu_f, v_eps, u, w, v):
 
 
 @numba.njit(cache=True)
-def friction_coefficient(code, mu_s, mu_k, v_s, p, v_eps, v0, v1, v_threlfall, v):
-    """Effective friction coefficient at slip speed ``v`` >= 0 [m/s]."""
+def friction_coefficient(p, v, load_N, entraining_m_per_s):
+    """Effective friction coefficient of the case's law at slip speed ``v`` >= 0 [m/s].
+
+    ``p`` is the PARAMS record (``params[0]``): the law is ``p.friction_code``
+    (:attr:`FrictionLaw.code`) and reads its own fields of the record by name.
+    ``load_N`` [N] and ``entraining_m_per_s`` (the entraining speed, [m/s]) are read by
+    the laws that depend on them (``lubricated``).
+    """
+    code = p.friction_code
     if code == FRICTION_STRIBECK:
-        mu = mu_k + (mu_s - mu_k) * math.exp(-((v / v_s) ** p))
+        mu_s, mu_k = p.static_coefficient, p.kinetic_coefficient
+        v_s, v_eps = p.stribeck_velocity_m_per_s, p.regularisation_velocity_m_per_s
+        mu = mu_k + (mu_s - mu_k) * math.exp(-((v / v_s) ** p.stribeck_exponent))
         return mu * math.tanh(v / v_eps)
     if code == FRICTION_AMBROSIO:
+        mu_k, v0, v1 = p.kinetic_coefficient, p.ambrosio_v0_m_per_s, p.ambrosio_v1_m_per_s
         if v <= v0:
             return 0.0
         if v >= v1:
@@ -126,11 +138,24 @@ def friction_coefficient(code, mu_s, mu_k, v_s, p, v_eps, v0, v1, v_threlfall, v
         s = (v - v0) / (v1 - v0)
         return mu_k * s * s * (3.0 - 2.0 * s)
     if code == FRICTION_THRELFALL:
-        return mu_k * (1.0 - math.exp(-3.0 * v / v_threlfall))
+        return p.kinetic_coefficient * (1.0 - math.exp(-3.0 * v / p.threlfall_v0_m_per_s))
+    if code == FRICTION_LUBRICATED:
+        return lubricated_coefficient(p.film_lambda_coefficient, p.boundary_lambda,
+                                      p.full_film_lambda, p.boundary_coefficient,
+                                      p.full_film_coefficient,
+                                      p.regularisation_velocity_m_per_s, entraining_m_per_s,
+                                      load_N, v)
     return 0.0
 
 
-_friction_vec = np.vectorize(friction_coefficient, otypes=[float])
+@numba.njit(cache=True)
+def _coefficients(params, slip, load, entraining):
+    """:func:`friction_coefficient` of ``params[0]`` at each of the (n,) arrays' entries."""
+    p = params[0]
+    out = np.empty(slip.shape[0])
+    for i in range(slip.shape[0]):
+        out[i] = friction_coefficient(p, slip[i], load[i], entraining[i])
+    return out
 
 
 @dataclass(frozen=True)
@@ -309,7 +334,15 @@ def damping_from_case(case) -> DampingLaw:
 
 @dataclass(frozen=True)
 class FrictionLaw:
-    """Friction law: effective coefficient µ_eff(|v_T|).  Subclasses set ``code``."""
+    """Friction law: effective coefficient µ_eff(|v_T|); ``"none"`` (µ = 0) itself.
+
+    Contract of a friction law: a ``name`` (CASE.toml ``friction.law``), an integer
+    ``code`` and its branch in the compiled :func:`friction_coefficient`, which reads
+    the law's numbers from the PARAMS record by field name; ``write_params`` writes
+    them there (a law with numbers of its own extends it, and adds their fields to
+    :data:`hipdyn.layout.PARAMS`).  :meth:`coefficient_at` evaluates the compiled
+    law, so what the tests check is what the hot loop runs.
+    """
 
     mu_s: float
     mu_k: float
@@ -324,31 +357,40 @@ class FrictionLaw:
 
     @classmethod
     def from_case(cls, case) -> FrictionLaw:
-        f = case.friction
-        law = FRICTION_LAWS[f.law]
-        return law._build(case, (f.static_coefficient, f.kinetic_coefficient,
-                                 f.stribeck_velocity_m_per_s, f.stribeck_exponent,
-                                 f.regularisation_velocity_m_per_s, f.ambrosio_v0_m_per_s,
-                                 f.ambrosio_v1_m_per_s, f.threlfall_v0_m_per_s))
+        return FRICTION_LAWS[case.friction.law]._build(case)
 
     @classmethod
-    def _build(cls, case, args: tuple) -> FrictionLaw:
-        return cls(*args)
-
-    def kernel_params(self) -> tuple[float, ...]:
-        """Arguments of :func:`friction_coefficient` after the code, before v."""
-        return (self.mu_s, self.mu_k, self.v_s, self.exponent, self.v_eps, self.v0, self.v1,
-                self.v_threlfall)
+    def _build(cls, case) -> FrictionLaw:
+        f = case.friction
+        return cls(f.static_coefficient, f.kinetic_coefficient, f.stribeck_velocity_m_per_s,
+                   f.stribeck_exponent, f.regularisation_velocity_m_per_s,
+                   f.ambrosio_v0_m_per_s, f.ambrosio_v1_m_per_s, f.threlfall_v0_m_per_s)
 
     def write_params(self, params: np.ndarray) -> None:
         """Set the law's code and coefficients in the kernel parameter record, by name."""
         params["friction_code"] = self.code
-        for key, value in zip(_FRICTION_FIELDS, self.kernel_params(), strict=True):
-            params[key] = value
+        params["static_coefficient"] = self.mu_s
+        params["kinetic_coefficient"] = self.mu_k
+        params["stribeck_velocity_m_per_s"] = self.v_s
+        params["stribeck_exponent"] = self.exponent
+        params["regularisation_velocity_m_per_s"] = self.v_eps
+        params["ambrosio_v0_m_per_s"] = self.v0
+        params["ambrosio_v1_m_per_s"] = self.v1
+        params["threlfall_v0_m_per_s"] = self.v_threlfall
+
+    def coefficient_at(self, slip_speed, entraining_speed, load_N):
+        """µ_eff [−] at slip and entraining speeds [m/s] and loads [N] (compiled kernel;
+        arrays broadcast, the result has their shape)."""
+        params = new_params()
+        self.write_params(params)
+        v, u, w = np.broadcast_arrays(*(np.asarray(x, float) for x in
+                                        (slip_speed, entraining_speed, load_N)))
+        out = _coefficients(params, v.ravel().copy(), w.ravel().copy(), u.ravel().copy())
+        return out.reshape(v.shape)
 
     def coefficient(self, slip_speed):
         """µ_eff at slip speeds [m/s] (array in, array out)."""
-        return _friction_vec(self.code, *self.kernel_params(), np.asarray(slip_speed, float))
+        return self.coefficient_at(slip_speed, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -408,18 +450,20 @@ class Lubricated(FrictionLaw):
     reference_load_N = 3000.0
 
     @classmethod
-    def _build(cls, case, args: tuple) -> Lubricated:
+    def _build(cls, case) -> Lubricated:
         lub, f = case.lubrication, case.friction
         # µ_s, µ_k of the contract are the boundary and full-film coefficients here
-        args = (f.boundary_coefficient, f.full_film_coefficient, *args[2:])
-        return cls(*args, film_coefficient(case), lub.boundary_lambda, lub.full_film_lambda,
-                   f.boundary_coefficient, f.full_film_coefficient)
+        base = FrictionLaw._build(case)
+        return cls(f.boundary_coefficient, f.full_film_coefficient, base.v_s, base.exponent,
+                   base.v_eps, base.v0, base.v1, base.v_threlfall, film_coefficient(case),
+                   lub.boundary_lambda, lub.full_film_lambda, f.boundary_coefficient,
+                   f.full_film_coefficient)
 
     def coefficient(self, slip_speed):
         """µ_eff at slip speeds [m/s] of the head over the still cup (entraining speed v/2)
         at :attr:`reference_load_N`; :meth:`coefficient_at` takes any u and load."""
         v = np.asarray(slip_speed, float)
-        return self.coefficient_at(v, 0.5 * v, np.full_like(v, self.reference_load_N))
+        return self.coefficient_at(v, 0.5 * v, self.reference_load_N)
 
     def write_params(self, params: np.ndarray) -> None:
         super().write_params(params)
@@ -428,14 +472,6 @@ class Lubricated(FrictionLaw):
         params["full_film_lambda"] = self.full_film_lambda
         params["boundary_coefficient"] = self.boundary_coefficient
         params["full_film_coefficient"] = self.full_film_coefficient
-
-    def coefficient_at(self, slip_speed, entraining_speed, load_N):
-        """µ_eff [−] at slip and entraining speeds [m/s] and loads [N] (compiled kernel)."""
-        f = np.vectorize(lubricated_coefficient, otypes=[float])
-        return f(self.film_coefficient, self.boundary_lambda, self.full_film_lambda,
-                 self.boundary_coefficient, self.full_film_coefficient, self.v_eps,
-                 np.asarray(entraining_speed, float), np.asarray(load_N, float),
-                 np.asarray(slip_speed, float))
 
 
 def film_coefficient(case) -> float:
@@ -451,14 +487,9 @@ def film_coefficient(case) -> float:
             * (1.0 / (e * r * r)) ** FILM_LOAD_EXPONENT / composite_roughness_m(case))
 
 
-#: the friction registry: CASE.toml name -> law
-FRICTION_LAWS = {cls.name: cls for cls in (Stribeck, Ambrosio, Threlfall, Lubricated,
-                                           FrictionLaw)}
-
-# parameter-record fields of FrictionLaw.kernel_params, in that order
-_FRICTION_FIELDS = ("static_coefficient", "kinetic_coefficient", "stribeck_velocity_m_per_s",
-                    "stribeck_exponent", "regularisation_velocity_m_per_s",
-                    "ambrosio_v0_m_per_s", "ambrosio_v1_m_per_s", "threlfall_v0_m_per_s")
+#: the friction registry: CASE.toml ``friction.law`` -> law
+FRICTION_LAWS = {cls.name: cls for cls in (FrictionLaw, Stribeck, Ambrosio, Threlfall,
+                                           Lubricated)}
 
 
 # ---- normal-contact models ---------------------------------------------------------------

@@ -13,13 +13,8 @@ mesh inscribed in the sphere overestimates the penetration by at most
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import coal
 import numpy as np
-
-if TYPE_CHECKING:  # only for the annotation: contact sits below wear in the layering
-    from hipdyn.wear.surface import WornSurface
 
 
 class CupProximity:
@@ -27,13 +22,15 @@ class CupProximity:
 
     Parameters
     ----------
-    cup : WornSurface
-        The cup (pelvis frame); its current worn vertices are used.
+    cup : hipdyn.wear.surface.WornSurface
+        The cup (pelvis frame); its current worn vertices are used (``bvh()``,
+        ``directions``, ``radius_m``, ``node_radii_m``, ``faces``).  Not annotated:
+        contact sits below wear in the layers (docs/architecture.md).
     head_radius_m : float
         Radius of the head sphere.
     """
 
-    def __init__(self, cup: WornSurface, head_radius_m: float):
+    def __init__(self, cup, head_radius_m: float):
         self.cup = cup
         self.head_radius_m = float(head_radius_m)
         self._sphere = coal.Sphere(self.head_radius_m)

@@ -375,34 +375,6 @@ def band_node_pressure(res: RimSolution, points_m: np.ndarray, areas_m2: np.ndar
     return total / np.maximum(side * side, 1e-300)
 
 
-def band_node_peak_pressure(res: RimSolution, points_m: np.ndarray, areas_m2: np.ndarray
-                            ) -> np.ndarray:
-    """The band's largest cell pressure within each node's footprint [Pa] (0 off the band).
-
-    What a stress-dependent wear law should compare with its critical stress on a
-    rim row: :func:`band_node_pressure` averages the thin band over a node's
-    footprint (right for the force and the volume), which hides the band's peak
-    by the ratio of the node's width to the band's (3–5 at mesh level 6).
-    """
-    band = res.band
-    p = res.solution.pressure_Pa
-    x, s = profile_coordinates(band, points_m)
-    y = s - band.centre_s_m
-    h = 0.5 * np.sqrt(np.asarray(areas_m2, dtype=float))
-    # cell index ranges covered by each footprint (at least the cell the node lies in)
-    def span(lo, hi, half, step, n):
-        a = np.floor((lo + half) / step).astype(int)
-        b = np.floor((hi + half) / step).astype(int)
-        return np.clip(a, 0, n), np.clip(b + 1, 0, n)
-
-    i0, i1 = span(x - h, x + h, band.half_length_m, band.dx_m, band.nx)
-    j0, j1 = span(y - h, y + h, band.half_width_m, band.dy_m, band.ny)
-    out = np.zeros(len(x))
-    for k in np.flatnonzero((i1 > i0) & (j1 > j0)):
-        out[k] = p[i0[k]:i1[k], j0[k]:j1[k]].max()
-    return out
-
-
 class RimSolver:
     """Band pressure on the rim for one geometry and material.
 

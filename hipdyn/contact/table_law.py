@@ -1,8 +1,8 @@
 """The compiled lookup of the worn-gap force table (the dynamics RHS reads it).
 
-Kept apart from :mod:`hipdyn.contact.calibrated`, which builds the table on the
+Kept apart from :mod:`hipdyn.wear.calibrated`, which builds the table on the
 solver: the contact kernel imports only this small compiled module.  Table
-layout: :func:`hipdyn.contact.calibrated.table_arrays`.
+layout: :func:`hipdyn.wear.calibrated.table_arrays`.
 """
 
 from __future__ import annotations

@@ -5,12 +5,11 @@ Called with the RHS and observer as arguments it cannot be cached (numba
 cannot store a function that takes other functions), so every process used to
 spend seconds compiling it.  Here the same algorithm is inlined into a
 module-level function that names its RHS and observer directly: numba then
-caches the whole loop (``__pycache__/*.nbi``, ``*.nbc``) once per context type
-(Hertz or foundation, with or without wear), and a new process loads it.
-
-numba checks only this file's time stamp when it loads the cache: after
-editing a compiled function elsewhere (the stepper, the RHS, a contact or wear
-kernel), delete the caches (``find . -name '*.nb[ic]' -delete``).
+caches the whole loop once per context type (Hertz or foundation, with or
+without wear, with or without a worn-gap table), and a new process loads it.
+The cache folder is keyed to the source of every kernel module and what it
+imports (:mod:`hipdyn.jitcache`), so an edit anywhere in the loop's kernels
+selects a fresh folder: nothing to delete by hand.
 """
 
 from __future__ import annotations

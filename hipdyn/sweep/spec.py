@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import itertools
 import json
@@ -16,25 +15,21 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from hipdyn.case_keys import UNIT_ALIASES, coerce_value, read_toml, resolve_key
+from hipdyn.contact.laws import DAMPING, FRICTION_LAWS
 from hipdyn.couples import COUPLES
-from hipdyn.errors import CaseError
+from hipdyn.errors import CaseError, closest, unknown_name
 from hipdyn.params import (
-    DAMPING_LAWS,
-    FRICTION_LAWS,
-    PRESSURE_MODES,
     RENAMED_KEYS,
-    RUN_MODES,
-    RUN_PATHS,
     SECTIONS,
-    UNIT_ALIASES,
     Case,
     case_from_dict,
-    coerce_value,
-    read_toml,
-    resolve_key,
+    merge_layers,
     section_field_types,
 )
 from hipdyn.report import is_number
+from hipdyn.validation import AUTO_PRESSURE, RUN_MODES, RUN_PATHS
+from hipdyn.wear.archard import WEAR_PRESSURE
 
 log = logging.getLogger("hipdyn")
 
@@ -52,11 +47,11 @@ STATUS_COMPLETE, STATUS_FAILED = "complete", "failed"
 
 #: string parameters whose values come from a fixed list (checked when the file is read)
 _CHOICES: dict[tuple[str, str], tuple[str, ...]] = {
-    ("friction", "law"): FRICTION_LAWS,
-    ("contact", "damping"): DAMPING_LAWS,
+    ("friction", "law"): tuple(FRICTION_LAWS),
+    ("contact", "damping"): tuple(DAMPING),
     ("run", "mode"): RUN_MODES,
     ("run", "path"): RUN_PATHS,
-    ("wear", "pressure"): PRESSURE_MODES,
+    ("wear", "pressure"): (*WEAR_PRESSURE, AUTO_PRESSURE),
     ("material", "couple"): tuple(COUPLES),
 }
 _SAFE = re.compile(r"[^A-Za-z0-9._+-]")
@@ -137,17 +132,15 @@ def resolve_parameter(key: str, where: str) -> Parameter:
 
 def _unknown_parameter(key: str, where: str) -> str:
     known = parameter_keys()
-    # a bare field name ("radial_clearance_um") is matched against the key after the dot
+    suggestion = None
     if "." not in key:
+        # a bare field name ("radial_clearance_um") is matched against the key after the dot
         bare = {k.partition(".")[2]: k for k in known if "." in k}
-        close = difflib.get_close_matches(key, list(bare), n=1, cutoff=0.6)
-        close = [bare[c] for c in close]
-    else:
-        close = difflib.get_close_matches(key, known, n=1, cutoff=0.5)
-    hint = (f"did you mean '{close[0]}'?" if close else
-            "parameters are 'section.key' as in CASE.toml (e.g. 'geometry.radial_clearance_um') "
-            "or 'gait'")
-    return f"{where}: unknown parameter '{key}'; {hint}"
+        suggestion = bare.get(closest(key, bare, cutoff=0.6))
+        known = () if suggestion is None else known
+    return unknown_name("parameter", key, known, where, suggestion, otherwise=(
+        "parameters are 'section.key' as in CASE.toml (e.g. 'geometry.radial_clearance_um') "
+        "or 'gait'"))
 
 
 def check_value(param: Parameter, value: Any, where: str, root: Path) -> Any:
@@ -179,9 +172,7 @@ def check_value(param: Parameter, value: Any, where: str, root: Path) -> Any:
     coerce_value(value, param.factor, param.type, label)
     choices = _CHOICES.get((param.section, param.field))
     if choices is not None and value not in choices:
-        close = difflib.get_close_matches(value, choices, n=1, cutoff=0.5)
-        hint = f"did you mean '{close[0]}'?" if close else "expected one of " + ", ".join(choices)
-        raise CaseError(f"{label}: unknown value '{value}'; {hint}")
+        raise CaseError(unknown_name("value", value, choices, label))
     return value
 
 
@@ -204,12 +195,10 @@ def gait_spec(value: Any, where: str, root: Path) -> str:
     path = Path(value).expanduser()
     path = path if path.is_absolute() else root / path
     if not path.is_file():
-        close = difflib.get_close_matches(value, list(BUILTIN), n=1, cutoff=0.6)
-        hint = f"did you mean '{close[0]}'?" if close else (
-            f"give a built-in name ({', '.join(BUILTIN)}) or the path of a hipdyn gait CSV "
-            f"(relative paths are relative to {root})")
-        raise CaseError(f"{where}: gait '{value}' is neither a built-in cycle nor an existing "
-                        f"file; {hint}")
+        raise CaseError(unknown_name(
+            "gait", value, BUILTIN, where, cutoff=0.6, otherwise="no such file either; give a "
+            f"built-in name ({', '.join(BUILTIN)}) or the path of a hipdyn gait CSV (relative "
+            f"paths are relative to {root})"))
     return str(path.resolve())
 
 
@@ -318,12 +307,10 @@ def sweep_from_dict(data: dict, where: str = "sweep", root: str | Path = ".",
     root = Path(root).resolve()
     for key in data:
         if key not in TOP_LEVEL_KEYS:
-            close = difflib.get_close_matches(key, TOP_LEVEL_KEYS, n=1, cutoff=0.5)
-            hint = (f"did you mean '{close[0]}'?" if close else
-                    "known: " + ", ".join(TOP_LEVEL_KEYS))
             if key in SECTIONS and key != GAIT_KEY:
-                hint = f"case sections belong under [base], e.g. [base.{key}]"
-            raise CaseError(f"{where}: unknown top-level key '{key}'; {hint}")
+                raise CaseError(f"{where}: unknown top-level key '{key}'; case sections belong "
+                                f"under [base], e.g. [base.{key}]")
+            raise CaseError(unknown_name("top-level key", key, TOP_LEVEL_KEYS, where))
     sweep_name = data.get("name", "sweep")
     description = data.get("description", "")
     for key, value in (("name", sweep_name), ("description", description)):
@@ -501,14 +488,10 @@ def _variants(cases: Any, where: str, root: Path) -> list[_Variant]:
 
 
 def _build(layers: list[dict[str, Any]], where: str) -> Case | str:
-    """Merge the layers into one CASE dictionary and build it; the error text if impossible."""
-    data: dict[str, dict[str, Any]] = {}
-    for layer in layers:
-        # a couple sets the whole material section, so apply it before its neighbours
-        for key in sorted(layer, key=lambda k: k != "material.couple"):
-            _merge(data, key, layer[key])
+    """Build the case of the layers (:func:`hipdyn.params.merge_layers`); the error text if
+    impossible."""
     try:
-        case = case_from_dict(data, where)
+        case = case_from_dict(merge_layers([_nested(layer) for layer in layers], where), where)
     except CaseError as exc:
         # range checks do not know which case they were given; say it
         return str(exc) if str(exc).startswith(where) else f"{where}: {exc}"
@@ -520,29 +503,20 @@ def _build(layers: list[dict[str, Any]], where: str) -> Case | str:
     return case.replace(gait=pinned) if pinned else case
 
 
-def _merge(data: dict[str, dict[str, Any]], key: str, value: Any) -> None:
-    if key == GAIT_KEY:
-        from hipdyn.gait import BUILTIN
+def _nested(layer: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """A layer of ``section.key`` (or ``gait``) -> value as CASE sections."""
+    out: dict[str, dict[str, Any]] = {}
+    for key, value in layer.items():
+        if key == GAIT_KEY:
+            from hipdyn.gait import BUILTIN
 
-        gait = data.setdefault(GAIT_KEY, {})
-        if value in BUILTIN:
-            gait.update(name=value, file="")
+            builtin = value in BUILTIN
+            out.setdefault(GAIT_KEY, {}).update(name=value if builtin else Path(value).stem,
+                                                file="" if builtin else value)
         else:
-            gait.update(name=Path(value).stem, file=value)
-        return
-    section, _, name = key.partition(".")
-    sec = data.setdefault(section, {})
-    if section == "material" and name == "couple":
-        sec.clear()
-    types = _field_types(section) if section in SECTIONS else {}
-    try:
-        target = resolve_key(name, set(types))[0]
-        # drop an earlier layer's spelling of the same field (e.g. _m vs _um)
-        for other in [k for k in sec if resolve_key(k, set(types))[0] == target]:
-            del sec[other]
-    except KeyError:
-        pass  # unknown keys are reported by case_from_dict with the closest match
-    sec[name] = value
+            section, _, name = key.partition(".")
+            out.setdefault(section, {})[name] = value
+    return out
 
 
 # ---- names -----------------------------------------------------------------------------

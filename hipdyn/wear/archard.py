@@ -33,8 +33,8 @@ import math
 import numba
 
 from hipdyn.cells import cap_candidates
+from hipdyn.contact.lookup import depth_lookup, to_femur
 from hipdyn.contact.rim import ON_EDGE
-from hipdyn.wear.lookup import depth_lookup, to_femur
 
 
 class WearPressure:

@@ -23,9 +23,9 @@ import time
 
 import numpy as np
 
-from hipdyn.contact.calibrated import build_table, worn_table
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.params import Case
+from hipdyn.wear.calibrated import build_table, worn_table
 from hipdyn.wear.schedule import WearUpdater
 from hipdyn.wear.solved import CycleKinematics, SolvedWear
 from hipdyn.wear.surface import WornSurface

@@ -132,7 +132,7 @@ class WornSurface:
         Returns
         -------
         dict with ``grid`` ((n_lat+1, n_lon+1) depth [m] for
-        :func:`hipdyn.wear.lookup.depth_lookup`), ``vertices`` (n, 3) and ``bvh``
+        :func:`hipdyn.contact.lookup.depth_lookup`), ``vertices`` (n, 3) and ``bvh``
         (coal.BVHModelOBBRSS of the worn triangles, built on first use).
         """
         key = self._key()

@@ -1,4 +1,5 @@
-"""Test helpers: tolerances that cannot pass vacuously on SI quantities.
+"""Test helpers (not part of the package): a Hertz oracle, tolerances that cannot pass
+vacuously on SI quantities, the gait options of the CLI.
 
 ``pytest.approx(x, rel=r)`` keeps a default absolute tolerance of 1e-12, and
 ``numpy.allclose`` one of 1e-8: both swallow SI wear values (volumes ~1e-17 m³,
@@ -14,6 +15,13 @@ from __future__ import annotations
 import ast
 import math
 from pathlib import Path
+
+import numba
+import numpy as np
+
+from hipdyn.contact.gap import _cup_radius, rim_array
+from hipdyn.contact.lookup import depth_lookup
+from hipdyn.contact.rim_solver import RimSolution, profile_coordinates
 
 
 def hertz_closed_form(case, force_N: float) -> tuple[float, float, float]:
@@ -80,7 +88,7 @@ def implicit_tolerances(path: str | Path) -> list[str]:
             continue
         out.append(f"{path}:{node.lineno}: {ast.unparse(f)}(...) without {need}= relies on "
                    f"a default absolute tolerance; state it ({need}=0 for a relative check, "
-                   "or use hipdyn.testing.approx_rel)")
+                   "or use helpers.approx_rel of tests/helpers.py)")
     return out
 
 
@@ -96,3 +104,71 @@ def gait_cli_args(*argv: str, show: bool = False):
     if show:
         add_gait_show_arguments(p)
     return p.parse_args([str(a) for a in argv])
+
+
+# ---- oracles that the package itself does not use -------------------------------------
+
+@numba.njit
+def _gap_at_head_nodes(dirs, depth, e, r, grid_cup, r_cup, r_head, worn, rim):
+    out = np.empty(dirs.shape[0])
+    for i in range(dirs.shape[0]):
+        vx = r[0, 0] * dirs[i, 0] + r[0, 1] * dirs[i, 1] + r[0, 2] * dirs[i, 2]
+        vy = r[1, 0] * dirs[i, 0] + r[1, 1] * dirs[i, 1] + r[1, 2] * dirs[i, 2]
+        vz = r[2, 0] * dirs[i, 0] + r[2, 1] * dirs[i, 1] + r[2, 2] * dirs[i, 2]
+        rad = r_head - depth[i]
+        qx, qy, qz = e[0] + rad * vx, e[1] + rad * vy, e[2] + rad * vz
+        q = math.sqrt(qx * qx + qy * qy + qz * qz)
+        rho = _cup_radius(qx / q, qy / q, qz / q, r_cup, rim)
+        if worn:
+            rho += depth_lookup(grid_cup, qx / q, qy / q, qz / q)
+        out[i] = rho - q
+    return out
+
+
+def gap_at_head_nodes(dirs, depth, e, r, grid_cup, r_cup, r_head, worn, rim=None):
+    """Exact gap [m] at head nodes (femur-frame directions ``dirs`` (m, 3), node depths).
+
+    The worn head point ``Q = e + (R_head − h_i) R v_i`` against the cup along Q's
+    direction: ``g = ρ(Q̂) + h_cup(Q̂) − |Q|``, ρ the cup profile's radius
+    (``rim`` as in :func:`hipdyn.contact.gap.gap_at_directions`).
+    """
+    rim = rim if isinstance(rim, np.ndarray) else rim_array(rim)
+    return _gap_at_head_nodes(dirs, depth, e, r, grid_cup, r_cup, r_head, worn, rim)
+
+
+def linearised_gap(dirs, e, r, grid_cup, grid_head, clearance_m) -> np.ndarray:
+    """``c + h_cup(u) + h_head(Rᵀu) − e·u`` at cup directions (m, 3) [m] (for comparison)."""
+    out = clearance_m - dirs @ np.asarray(e)
+    for i, u in enumerate(dirs):
+        hu = np.asarray(r).T @ u
+        out[i] += depth_lookup(grid_cup, *u) + depth_lookup(grid_head, *hu)
+    return out
+
+
+def band_node_peak_pressure(res: RimSolution, points_m: np.ndarray, areas_m2: np.ndarray
+                            ) -> np.ndarray:
+    """The band's largest cell pressure within each node's footprint [Pa] (0 off the band).
+
+    What a stress-dependent wear law should compare with its critical stress on a
+    rim row: :func:`hipdyn.contact.rim_solver.band_node_pressure` averages the thin band
+    over a node's
+    footprint (right for the force and the volume), which hides the band's peak
+    by the ratio of the node's width to the band's (3–5 at mesh level 6).
+    """
+    band = res.band
+    p = res.solution.pressure_Pa
+    x, s = profile_coordinates(band, points_m)
+    y = s - band.centre_s_m
+    h = 0.5 * np.sqrt(np.asarray(areas_m2, dtype=float))
+    # cell index ranges covered by each footprint (at least the cell the node lies in)
+    def span(lo, hi, half, step, n):
+        a = np.floor((lo + half) / step).astype(int)
+        b = np.floor((hi + half) / step).astype(int)
+        return np.clip(a, 0, n), np.clip(b + 1, 0, n)
+
+    i0, i1 = span(x - h, x + h, band.half_length_m, band.dx_m, band.nx)
+    j0, j1 = span(y - h, y + h, band.half_width_m, band.dy_m, band.ny)
+    out = np.zeros(len(x))
+    for k in np.flatnonzero((i1 > i0) & (j1 > j0)):
+        out[k] = p[i0[k]:i1[k], j0[k]:j1[k]].max()
+    return out
