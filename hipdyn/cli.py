@@ -59,7 +59,8 @@ def _case_from_args(args):
     file's whole ``[material]`` table and brings the couple's clearance, contact model
     and liner thickness, except those the case file sets itself.
     """
-    from hipdyn.params import Case, case_from_dict, load_case, merge_layers, read_toml
+    from hipdyn.case_keys import read_toml
+    from hipdyn.params import Case, case_from_dict, load_case, merge_layers
 
     case = load_case(args.case) if args.case else Case()
     changes: dict[str, dict] = {}
@@ -175,7 +176,7 @@ def cmd_run(args) -> int:
 
 def _is_protocol(path: str) -> bool:
     """True when the case file holds ``[[activities]]`` (an activity protocol)."""
-    from hipdyn.params import read_toml
+    from hipdyn.case_keys import read_toml
     from hipdyn.protocol import is_protocol
 
     return is_protocol(read_toml(path)[1])

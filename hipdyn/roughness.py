@@ -1,10 +1,11 @@
 """Surface roughness of the bearing couples: the σ of the film parameter λ = h/σ.
 
-Its own module so that both the film estimate (:mod:`hipdyn.lubrication`) and
-the compiled λ-driven friction law (:mod:`hipdyn.contact.laws`, which the case
-validation imports) can read it without an import cycle.  For the same reason
-``case`` arguments (a :class:`hipdyn.params.Case`) are not annotated with that
-type: importing it, even for type checkers only, would close the circle.
+Its own module, in the data layer below the laws (docs/architecture.md), so that
+both the film estimate (:mod:`hipdyn.lubrication`) and the compiled λ-driven
+friction law (:mod:`hipdyn.contact.laws`) read it.  ``case`` arguments (a
+:class:`hipdyn.params.Case`) are not annotated with that type: the case comes
+later in the layers, and importing it, even for type checkers only, would run
+against them.
 """
 
 from __future__ import annotations

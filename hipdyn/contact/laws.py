@@ -114,7 +114,9 @@ def lubricated_coefficient(film_coef, lam_b, lam_f, mu_b, mu_f, v_eps, u, w, v):
     return mu * math.tanh(v / v_eps)
 
 
-@numba.njit(cache=True)
+# inlined at numba's IR level: the contact kernel passes it the whole PARAMS record, and an
+# out-of-line call measured slower there
+@numba.njit(cache=True, inline="always")
 def friction_coefficient(p, v, load_N, entraining_m_per_s):
     """Effective friction coefficient of the case's law at slip speed ``v`` >= 0 [m/s].
 

@@ -27,7 +27,7 @@ parameters of the layers before it (as ``hipdyn run --couple`` does).
 type, an unknown name (friction law, couple, gait, ...) or a repeated value is
 a :class:`~hipdyn.errors.CaseError` naming the key (and the closest known
 one).  A combination that is physically impossible (it fails
-:func:`hipdyn.params.validate`) does not stop the sweep: that case is
+:func:`hipdyn.validation.validate`) does not stop the sweep: that case is
 recorded as failed with the reason, like a case that fails while running.
 
 :func:`run_sweep` runs the cases on a Dask cluster, one result directory per
