@@ -70,8 +70,8 @@ def geometry_check(case, cup, centre_m: np.ndarray, update: int, warnings: list[
     excess beyond that and the sag is the cup's rim overlapping the head: a dimple
     narrower than the head.  An excess above :data:`RIM_OVERLAP_LIMIT_M` is a warning.
     """
+    from hipdyn.contact.lookup import depth_lookup
     from hipdyn.contact.proximity import CupProximity
-    from hipdyn.wear.lookup import depth_lookup
 
     e = centre_m
     n = e / np.linalg.norm(e)

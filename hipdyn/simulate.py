@@ -51,7 +51,7 @@ from hipdyn.layout import DepthGrids, GaitTable, HeadContext, WearSurfaces, Worn
 from hipdyn.microseparation import write_params as write_microseparation
 from hipdyn.model import HipModel
 from hipdyn.params import Case
-from hipdyn.wear.archard import PRESSURE_MODES
+from hipdyn.wear.archard import WEAR_PRESSURE
 from hipdyn.wear.laws import kernel_factors
 from hipdyn.wear.surface import WornSurface, surfaces_for
 
@@ -109,7 +109,7 @@ def compile_kernels(sim: Simulation | None = None) -> float:
     if sim is None:
         from hipdyn.gait.iso14242 import iso14242_1
 
-        sim = Simulation(Case(), iso14242_1(samples=16), _warm=True)
+        sim = Simulation(Case(), iso14242_1(samples=16), compile_now=False)
     params = sim.params.copy()
     params["wear_on"] = False
     ctx = sim.context(np.zeros((1, layout.N_COLUMNS)))._replace(
@@ -155,7 +155,7 @@ def kernel_params(case: Case, model: HipModel, worn: bool, wear_on: bool,
     p["worn"] = worn
     p["wear_on"] = wear_on
     p["head_wear_factor_m2_per_N"], p["cup_wear_factor_m2_per_N"] = kernel_factors(case)
-    p["pressure_code"] = (PRESSURE_MODES[case.wear_pressure] if pressure_code is None
+    p["pressure_code"] = (WEAR_PRESSURE[case.wear_pressure].code if pressure_code is None
                           else pressure_code)
     p["max_penetration_m"] = max_penetration_m(case)
     write_rim_params(case, p)
@@ -246,14 +246,13 @@ class Simulation:
         ``accumulate_wear``, receives the Archard increments.
     accumulate_wear : bool
         Collect per-node Archard depth during each cycle.
-    pressure_mode : int, optional
-        Code of the wear pressure law (default: the case's ``wear.pressure``).
-    cell_level : int, optional
-        Icosphere level of the node cells used to find the patch (default: the
-        case's ``wear.cell_level``).
+    compile_now : bool
+        Compile (or load) the hot loop for this variant now, so that the cycles'
+        ``wall_time_s`` measure simulation only; False for :func:`compile_kernels`'
+        own probe and for callers that only evaluate the right-hand side.
     table : WornTable, optional
         The worn-gap force table calibrated on the solver at these surfaces'
-        geometry (:func:`hipdyn.contact.calibrated.worn_table`): the contact
+        geometry (:func:`hipdyn.wear.calibrated.worn_table`): the contact
         kernel takes the normal force from it instead of Hertz on the enlarged
         clearance (or the foundation).  None: the case's contact model alone.
 
@@ -268,17 +267,16 @@ class Simulation:
 
     def __init__(self, case: Case, gait: GaitCycle, head: WornSurface | None = None,
                  cup: WornSurface | None = None, accumulate_wear: bool = False,
-                 pressure_mode: int | None = None, cell_level: int | None = None,
-                 table: WornTable | None = None, _warm: bool = False):
+                 table: WornTable | None = None, compile_now: bool = True):
         self.case = case
         self.gait = gait
         self.model = HipModel(mass_kg=case.body.mass_kg,
                               gravity_m_per_s2=case.body.gravity_m_per_s2)
         self.head, self.cup = head, cup
-        level = case.wear.cell_level if cell_level is None else cell_level
+        level = case.wear.cell_level
         worn = bool(head is not None and (np.any(head.depth_m) or np.any(cup.depth_m)))
         self.wear_on = bool(accumulate_wear and head is not None)
-        self.params = kernel_params(case, self.model, worn, self.wear_on, pressure_mode)
+        self.params = kernel_params(case, self.model, worn, self.wear_on)
         self.gait_table = gait_table(gait)
         if head is not None:
             self.depths = DepthGrids(cup.derived()["grid"], head.derived()["grid"])
@@ -301,7 +299,7 @@ class Simulation:
         self.atol = np.array([i.atol_position_m] * 3 + [i.atol_velocity_m_per_s] * 3)
         self.cycles_done = 0
         self._span_s = 0.0
-        if not _warm:
+        if compile_now:
             compile_kernels(self)
 
     def record_wear(self, on: bool) -> None:

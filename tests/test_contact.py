@@ -172,7 +172,7 @@ def test_contact_kernel_applies_the_case_laws_by_name(law, iso_gait):
     from hipdyn.simulate import Simulation
 
     case = Case().replace(friction={"law": law})
-    sim = Simulation(case, iso_gait, _warm=True)
+    sim = Simulation(case, iso_gait, compile_now=False)
     s = sim.scratch
     s.rotation[:] = np.eye(3)
     s.omega_rad_per_s[:] = [0.0, 0.0, 2.0]

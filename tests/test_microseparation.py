@@ -370,7 +370,7 @@ def test_force_is_continuous_from_the_sphere_to_the_edge(iso_gait):
     from hipdyn.simulate import rim_blend_width_rad
 
     case = Case().replace(friction={"law": "none"})
-    sim = Simulation(case, iso_gait, _warm=True)
+    sim = Simulation(case, iso_gait, compile_now=False)
     rim = CupRim.of(case.geometry)
     a = rim.axis
     w = np.cross(a, [1.0, 0.0, 0.0])

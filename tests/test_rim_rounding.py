@@ -159,11 +159,11 @@ def test_a_rerun_on_a_worn_cup_starts_at_the_worn_wall():
     case = Case().replace(wear={"mesh_level": 4})
     gait = iso14242_1()
     head, cup = surfaces_for(case)
-    fresh = Simulation(case, gait, head=head, cup=cup, _warm=True).y[:3]
+    fresh = Simulation(case, gait, head=head, cup=cup, compile_now=False).y[:3]
     reach = case.geometry.radial_clearance_m - case.contact.initial_gap_m
     assert np.linalg.norm(fresh) == pytest.approx(reach, rel=1e-12, abs=0)
     cup.add_depth(np.full(len(cup.depth_m), 20e-6))
-    worn = Simulation(case, gait, head=head, cup=cup, _warm=True).y[:3]
+    worn = Simulation(case, gait, head=head, cup=cup, compile_now=False).y[:3]
     assert np.linalg.norm(worn) == pytest.approx(reach + 20e-6, rel=1e-3, abs=0)
     np.testing.assert_allclose(worn / np.linalg.norm(worn), fresh / np.linalg.norm(fresh),
                                rtol=0, atol=1e-12)

@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 from quasistatic_oracle import quasistatic_running_in
 
-from hipdyn.contact.calibrated import build_table, worn_table
 from hipdyn.contact.laws import HertzContact
 from hipdyn.dynamics import head_rhs
 from hipdyn.layout import N_COLUMNS
 from hipdyn.params import Case
 from hipdyn.simulate import Simulation
+from hipdyn.wear.calibrated import build_table, worn_table
 from hipdyn.wear.schedule import TABLE_ROWS
 from hipdyn.wear.solved import CycleKinematics, SolvedWear
 from hipdyn.wear.surface import surfaces_for
@@ -41,7 +41,7 @@ def _rhs_force(sim, t, e):
 def _check_against_solver(case, gait, head, cup, kin, solver, picks):
     # the table as the runner builds it for the dynamics
     table = worn_table(build_table(solver, kin, rows=TABLE_ROWS, gradient=False))
-    sim = Simulation(case, gait, head, cup, table=table, _warm=True)
+    sim = Simulation(case, gait, head, cup, table=table, compile_now=False)
     sim.memory["in_contact"] = True
     sim.memory["impact_velocity_m_per_s"] = 1.0
     errors = []
@@ -70,7 +70,7 @@ def test_rhs_force_matches_the_solver_on_a_worn_geometry(case, iso_gait):
     print("RHS vs solver, worn:", np.round(errors * 100, 2), "%")
     assert errors.max() < 0.02, errors
     # the old law (Hertz on the point-wise enlarged clearance) is far off there
-    sim = Simulation(case, iso_gait, head, cup, _warm=True)
+    sim = Simulation(case, iso_gait, head, cup, compile_now=False)
     j = picks[len(picks) // 2]
     f = float(kin.force_N[j])
     _, _, e = solver.solve(kin.normal[j], kin.rotation[j], f)
@@ -85,7 +85,7 @@ def test_unworn_table_reproduces_hertz(case, iso_gait):
     solver = SolvedWear(case, head, cup, cells=case.wear.contact_grid_cells)
     sim = Simulation(case, iso_gait, head, cup, table=worn_table(build_table(solver, kin,
                                                                              rows=20)),
-                     _warm=True)
+                     compile_now=False)
     sim.memory["in_contact"] = True
     sim.memory["impact_velocity_m_per_s"] = 1.0
     hertz = HertzContact.from_case(case)
@@ -105,7 +105,7 @@ def test_a_degenerate_row_is_repaired_to_a_bounded_law():
     """Approaches that do not grow with the load (or are <= 0) would divide by zero in the
     kernel's log-log interpolation or extrapolate without bound: the row is continued with
     F ∝ δ^1.5, and a healthy row is left alone."""
-    from hipdyn.contact.calibrated import MAX_LOCAL_EXPONENT, _increasing_log_approach
+    from hipdyn.wear.calibrated import MAX_LOCAL_EXPONENT, _increasing_log_approach
 
     forces = np.array([300.0, 1000.0, 2000.0, 3000.0])
     healthy = (forces / 3000.0) ** (2.0 / 3.0) * 3e-6

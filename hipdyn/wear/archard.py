@@ -33,8 +33,8 @@ import math
 import numba
 
 from hipdyn.cells import cap_candidates
+from hipdyn.contact.lookup import depth_lookup, to_femur
 from hipdyn.contact.rim import ON_EDGE
-from hipdyn.wear.lookup import depth_lookup, to_femur
 
 
 class WearPressure:
@@ -82,8 +82,6 @@ class SolvedPressure(WearPressure):
 #: the wear-pressure registry: ``[wear] pressure`` -> law
 WEAR_PRESSURE = {cls.name: cls for cls in (HertzEllipsoid, MeanPressure, PeakPressure,
                                            SolvedPressure)}
-#: name -> kernel code
-PRESSURE_MODES = {name: cls.code for name, cls in WEAR_PRESSURE.items()}
 _HERTZ = HertzEllipsoid.code
 _MEAN = MeanPressure.code
 

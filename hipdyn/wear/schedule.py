@@ -39,9 +39,9 @@ from typing import Protocol
 
 import numpy as np
 
-from hipdyn.contact.calibrated import build_table, worn_table
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.params import Case
+from hipdyn.wear.calibrated import build_table, worn_table
 from hipdyn.wear.solved import CycleKinematics, SolvedWear
 from hipdyn.wear.stability import WearUpdater
 from hipdyn.wear.surface import WornSurface
