@@ -44,6 +44,7 @@ class _Parser(argparse.ArgumentParser):
 
     def __init__(self, *args, top: bool = False, **kwargs):
         super().__init__(*args, **kwargs)
+        self._top = top
         if not top:
             self.add_argument("--verbose", action="store_true", default=argparse.SUPPRESS,
                               help="log progress details; show the traceback of an internal "
@@ -51,6 +52,18 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):
         self.exit(2, f"hipdyn: error: {message} (see '{self.prog} --help')\n")
+
+    def parse_known_args(self, args=None, namespace=None):
+        """As argparse's, but a sub-command refuses an unknown option itself, naming the
+        closest option it has (the top-level parser would not know its options)."""
+        namespace, extras = super().parse_known_args(args, namespace)
+        unknown = next((a for a in extras if a.startswith("--")), None)
+        if not self._top and unknown is not None:
+            from hipdyn.errors import unknown_name
+
+            known = [o for o in self._option_string_actions if o.startswith("--")]
+            self.error(unknown_name("option", unknown.partition("=")[0], known, self.prog))
+        return namespace, extras
 
 
 def _drop_carried_keys(merged: dict, couple: str, case_file) -> None:
@@ -194,7 +207,12 @@ def cmd_run(args) -> int:
     summary = run_case(case, gait, out, progress=_progress(args),
                        resume=args.resume is not None, force=args.force)
     if not args.quiet:
+        from hipdyn.gait.generic import generic_load_warning
+
         _print_summary(summary, out)
+        note = generic_load_warning(gait)
+        if note is not None:  # not in the summary's warnings (the runner's): say it here
+            print(f"  warning: {note}")
     return 0
 
 

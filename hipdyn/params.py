@@ -438,6 +438,7 @@ def _build_section(name: str, values: dict[str, Any], base, where: str):
     types = section_field_types(name)
     names = set(types)
     kwargs = {}
+    spelt: dict[str, str] = {}  # field -> the key that set it (a unit spelling may repeat it)
     for key, value in values.items():
         if (name, key) in RENAMED_KEYS:
             raise CaseError(f"{where}: {RENAMED_KEYS[name, key](value)}")
@@ -446,8 +447,12 @@ def _build_section(name: str, values: dict[str, Any], base, where: str):
         except KeyError:
             raise CaseError(_unknown(f"key in [{name}]", key, names, where,
                                      _with_users_unit(key, names))) from None
-        kwargs[field_name] = coerce_value(value, factor, types[field_name],
-                                          f"{where}: {name}.{key}")
+        si = coerce_value(value, factor, types[field_name], f"{where}: {name}.{key}")
+        if field_name in spelt:
+            _check_same_value(name, spelt[field_name], values[spelt[field_name]], key, value,
+                              kwargs[field_name], si, where)
+        spelt[field_name] = key
+        kwargs[field_name] = si
     if name == "material":
         for short in BOTH_SURFACES:
             both = kwargs.pop(short, None)
@@ -459,6 +464,23 @@ def _build_section(name: str, values: dict[str, Any], base, where: str):
             return dataclasses.replace(couple_for(kwargs["couple"], where).material,
                                        **overrides)
     return dataclasses.replace(base, **kwargs)
+
+
+def _check_same_value(section: str, first_key: str, first_raw: Any, key: str, raw: Any,
+                      first_si: Any, si: Any, where: str) -> None:
+    """Refuse one field given twice in two unit spellings with different values.
+
+    Equal values (``radial_clearance_um = 50`` and ``radial_clearance_m = 5e-5``) are
+    accepted: they say the same thing; anything else would let the later key win
+    silently.
+    """
+    same = first_si == si
+    if not same and isinstance(si, float) and isinstance(first_si, float):
+        same = math.isclose(first_si, si, rel_tol=1e-9, abs_tol=0.0)
+    if not same:
+        raise CaseError(f"{where}: [{section}] sets one quantity twice with different values: "
+                        f"{first_key} = {first_raw!r} and {key} = {raw!r}; keep one of the two "
+                        "keys")
 
 
 def coerce_value(value: Any, factor: float, typ: str, where: str):

@@ -63,6 +63,22 @@ def smooth_periodic(keys, phase: np.ndarray) -> np.ndarray:
     return v[i] + (v[i + 1] - v[i]) * step
 
 
+def load_waveform(phase) -> np.ndarray:
+    """The ISO 14242-1 load magnitude [N] at ``phase`` (0 = heel strike, taken modulo 1).
+
+    Parameters
+    ----------
+    phase : array_like, shape (n,)
+        Share of the cycle.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        0.3 kN in swing, twin peaks of :data:`LOAD_PEAK_N` at 12 % and 50 %.
+    """
+    return smooth_periodic(_LOAD_KEYS, np.asarray(phase, dtype=float))
+
+
 def iso14242_1(edition: int = 2002, period_s: float = 1.0, samples: int = 1000) -> GaitCycle:
     """The ISO 14242-1 walking cycle as a :class:`GaitCycle`.
 
@@ -79,7 +95,7 @@ def iso14242_1(edition: int = 2002, period_s: float = 1.0, samples: int = 1000) 
     flexion = smooth_periodic(_FLEX_KEYS, phase)
     adduction = -smooth_periodic(_ABD_KEYS, phase)
     rotation = smooth_periodic(_rotation_keys(edition), phase)
-    load = smooth_periodic(_LOAD_KEYS, phase)
+    load = load_waveform(phase)
     force = np.zeros((samples, 3))
     force[:, 1] = -load
     return GaitCycle(

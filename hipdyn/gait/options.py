@@ -29,6 +29,13 @@ import numpy as np
 
 from hipdyn.errors import GaitError
 from hipdyn.gait.cycle import GaitCycle, GaitTrial
+from hipdyn.gait.generic import (
+    GENERIC_FORCES,
+    PEAK_BODY_WEIGHTS,
+    generic_body_weight_N,
+    generic_load,
+    is_generic_forces,
+)
 from hipdyn.gait.iso14242 import BUILTIN
 from hipdyn.gait.opensim import read_opensim_trial
 from hipdyn.gait.orthoload import hipdyn_to_orthoload, read_orthoload_csv
@@ -172,6 +179,9 @@ def prepare_gait(args, *, allow_angles_only: bool = False) -> PreparedGait:
     if gait and (angles or forces):
         raise GaitError("--gait cannot be combined with --angles/--forces; give either a "
                         "gait (name or hipdyn CSV) or OpenSim files")
+    if forces and is_generic_forces(forces):
+        return _generic_input(angles, side or "r", _window_choice(window, grf, grf_col, stride),
+                              grf, grf_col, stride, mass)
     if forces and is_orthoload_file(forces):
         return _orthoload_input(forces, angles, side or "r",
                                 _window_choice(window, grf, grf_col, stride), grf, grf_col,
@@ -181,7 +191,9 @@ def prepare_gait(args, *, allow_angles_only: bool = False) -> PreparedGait:
                         "same trial")
     if angles and not forces and not allow_angles_only:
         raise GaitError(f"--angles {angles}: needs --forces FILE (an OpenSim JointReaction "
-                        ".sto or OrthoLoad-style .csv); a simulation needs the hip load")
+                        ".sto or OrthoLoad-style .csv); a simulation needs the hip load; without "
+                        f"one, '--forces {GENERIC_FORCES} --body-mass KG' runs a generic walking "
+                        f"load of {PEAK_BODY_WEIGHTS:g} × body weight (docs/gait_input.md)")
     if not angles:
         for option, value in (("--side", side), ("--window", window), ("--grf", grf),
                               ("--grf-column", grf_col), ("--stride", stride)):
@@ -235,6 +247,27 @@ def _select(trial: GaitTrial, auto: bool, window, grf, grf_col, stride, side,
         return PreparedGait(cycle, blend, strides, stride=stride)
     cycle, blend, sd = strides.mean_cycle()
     return PreparedGait(cycle, blend, strides, sd)
+
+
+def _generic_input(angles, side, choice, grf, grf_col, stride, mass) -> PreparedGait:
+    """An OpenSim angles trial with the generic walking load (:mod:`hipdyn.gait.generic`)."""
+    if not angles:
+        raise GaitError(f"--forces {GENERIC_FORCES}: needs --angles FILE (an OpenSim IK .mot "
+                        "or coordinates .sto); the generic load has no motion of its own")
+    if angles in BUILTIN or Path(angles).suffix.casefold() not in _OPENSIM_SUFFIXES:
+        raise GaitError(f"--forces {GENERIC_FORCES}: --angles {angles} is not an OpenSim "
+                        ".mot/.sto trial; a built-in or hipdyn gait CSV has its own load: give "
+                        "it as --gait instead")
+    generic_body_weight_N(mass)            # refuse a missing mass before reading files
+    auto, t_window = choice
+    trial = read_opensim_trial(angles, None, side=side, body_mass_kg=mass)
+    picked = _select(trial, auto, t_window, grf, grf_col, stride, side)
+    sd = None
+    if picked.sd is not None:
+        sd = picked.sd.copy()
+        sd[:, 3:] = np.nan                 # the load is not the trial's
+    return dataclasses.replace(picked, cycle=generic_load(picked.cycle, mass), sd=sd,
+                               blended="angles")
 
 
 def _orthoload_input(forces, angles, side, choice, grf, grf_col, stride, mass) -> PreparedGait:
@@ -328,11 +361,17 @@ def case_gait_options(gait_section, root: str | os.PathLike | None = None,
     def path(value: str) -> str | None:
         if not value:
             return None
-        if root is not None and not Path(value).is_absolute() and value not in BUILTIN:
+        if root is not None and not Path(value).is_absolute() and value not in BUILTIN \
+                and not is_generic_forces(value):
             return str(Path(root) / value)
         return value
 
     values = {k: getattr(g, k, "") for k in CASE_OPENSIM_KEYS}
+    if not values["angles"] and not str(g.file).strip() and not str(g.name).strip():
+        # an empty name must not fall back to the built-in cycle: it names no gait
+        raise GaitError(f"gait.name = {g.name!r} names no gait; give a built-in name "
+                        f"({', '.join(BUILTIN)}), gait.file = \"cycle.csv\" or gait.angles "
+                        f"(drop gait.name for the default {DEFAULT_GAIT})")
     if not values["angles"]:
         given = [f"gait.{k}" for k, v in values.items() if v not in ("", 0, None)]
         if given:
@@ -371,7 +410,7 @@ def gait_for_run(args: argparse.Namespace, case) -> tuple[GaitCycle, object]:
         # record the command-line gait in the case (case.toml of the results)
         given = {k: getattr(args, k, None) for k in CASE_OPENSIM_KEYS}
         for k in ("angles", "forces", "grf"):
-            if given[k] and given[k] not in BUILTIN:
+            if given[k] and given[k] not in BUILTIN and not is_generic_forces(given[k]):
                 given[k] = str(Path(given[k]).resolve())
         record = {k: (v if v is not None else ("" if k != "stride" else 0))
                   for k, v in given.items()}

@@ -102,6 +102,14 @@ def read_orthoload_csv(path: str | os.PathLike, *, body_mass_kg: float | None = 
         Force in the femur frame [N], hipdyn axes.
     """
     table = read_csv_table(path, "OrthoLoad CSV")
+    frame = table.meta.get("force_frame")
+    if frame is not None:
+        # a hipdyn gait CSV: hipdyn axes and its own angles; read as OrthoLoad, its axes
+        # would be permuted and the angles given dropped
+        raise GaitError(f"{table.path}: line {frame[1]}: '# force_frame: {frame[0]}' makes this "
+                        "a hipdyn gait CSV (hipdyn axes, its own angles), not an OrthoLoad-style "
+                        f"load; run it as --gait {table.path} (without --angles/--forces), or "
+                        "give --forces an OpenSim JointReaction .sto or an OrthoLoad file")
     mass = resolve_body_mass(table, body_mass_kg)
     own_angles = angles_from_table(table, required=False)
     force = orthoload_to_hipdyn(

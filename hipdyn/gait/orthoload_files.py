@@ -60,6 +60,12 @@ RESULTANT_TOLERANCE = 0.03
 #: column (1-based) of the load cycle in a Standardized Loads sheet without header labels
 XLSX_CYCLE_COLUMN = 11
 ORTHOLOAD_SUFFIXES = (".xlsx", ".hip")
+#: a Standardized Loads resultant above this (in %BW) is no hip load but a unit error: the
+#: hip contact forces measured in vivo stay below 10 × body weight even in stumbling, the
+#: worst case recorded (walking peaks at about 2.5 ×), while a walking sheet in newtons
+#: reads as 2.5 × (body weight in N) %BW: 19 × body weight at 767 N (caught from a body
+#: weight of about 400 N up; the header units catch the rest)
+MAX_PERCENT_BW = 1000.0
 
 
 @dataclass
@@ -193,11 +199,32 @@ def _xlsx_cycle(name: str, rows: list[list]) -> OrthoLoadCycle:
                         f"{pct[bad[0] + 1]:g} % does not increase; expected 0 … 100 %")
     force_bw = data[:, :3]
     _check_resultant(name, "sheet 'BW'", force_bw, data[:, 3], lines, "row")
+    _check_percent_bw(name, rows, cols, data[:, 3], lines, bw)
     force = force_bw * bw / 100.0
     _check_force(name, force, lines, "row")
     stem = Path(name).stem
     return OrthoLoadCycle(pct[:-1] / 100.0, force[:-1], None, bw, f"OrthoLoad {stem}",
                           f"{name} (OrthoLoad Standardized Loads, sheet BW, %BW × {bw:g} N)")
+
+
+def _check_percent_bw(name: str, rows: list[list], cols: list[int], res: np.ndarray,
+                      lines: np.ndarray, bw: float) -> None:
+    """Refuse a sheet whose forces are in N (or kN), not the %BW it must hold."""
+    for r in rows[:30]:
+        for j in cols[:4]:
+            cell = r[j] if j < len(r) else None
+            if isinstance(cell, str) and re.search(r"\[\s*k?n\s*\]\s*$", cell.casefold()):
+                raise GaitError(f"{name}: sheet 'BW', column {_col(j)} '{cell.strip()}': the "
+                                "forces must be in %BW, as OrthoLoad's Standardized Loads give "
+                                "them; put the %BW columns in B–E (or convert: %BW = 100 · F / "
+                                "body weight)")
+    k = int(np.argmax(res))
+    if res[k] > MAX_PERCENT_BW:
+        raise GaitError(f"{name}: sheet 'BW', row {lines[k]}: Fres = {res[k]:g} read as %BW is "
+                        f"{res[k] / 100:.3g} × body weight ({res[k] * bw / 1e5:.3g} kN at "
+                        f"{bw:g} N), beyond any hip load (< {MAX_PERCENT_BW / 100:g} × BW); the "
+                        "forces look like newtons: give them in %BW (100 · F / body weight), "
+                        "as OrthoLoad ships them")
 
 
 def _col(index: int) -> str:

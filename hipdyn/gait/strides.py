@@ -329,6 +329,7 @@ def find_strides(trial: GaitTrial, grf: str | os.PathLike | None = None, side: s
     """
     a, b = trial.span_s
     source = Path(str(grf)).name if grf is not None else "the hip flexion"
+    events_given = events
     if events is not None:
         events, how, source = events
         what = "heel strike"
@@ -346,8 +347,15 @@ def find_strides(trial: GaitTrial, grf: str | os.PathLike | None = None, side: s
         found = (", ".join(f"{t:.4g}" for t in inside[:5]) + " s") if inside.size else "none"
         outside = events.size - inside.size
         extra = f" ({outside} more outside the data)" if outside else ""
+        # suggest --grf only when the events did not already come from a force record
+        remedy = ("a GRF file (--grf), or the window by hand (--window T0:T1)"
+                  if grf is None and events_given is None else
+                  "or the window by hand (--window T0:T1)")
+        if grf is not None:
+            remedy = ("check the GRF file belongs to this trial and its foot column "
+                      "(--grf-column), " + remedy)
         raise GaitError(f"{trial.name}: --window auto found no complete stride in {a:.4g}–"
                         f"{b:.4g} s: {inside.size} {what}(s) from {source} inside it ({found})"
                         f"{extra}, a stride needs two; give a trial with at least one whole "
-                        "stride, a GRF file (--grf), or the window by hand (--window T0:T1)")
+                        f"stride, {remedy}")
     return strides
