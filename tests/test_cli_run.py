@@ -34,6 +34,7 @@ def iso_run(tmp_path_factory):
     return out, proc
 
 
+@pytest.mark.slow
 def test_run_writes_the_three_files(iso_run):
     out, proc = iso_run
     for name in ("case.toml", "summary.json", "timeseries.parquet"):
@@ -46,6 +47,7 @@ def test_run_writes_the_three_files(iso_run):
     assert "peak contact force" in proc.stdout
 
 
+@pytest.mark.slow
 def test_run_acceptance_numbers(iso_run):
     out, _ = iso_run
     s = json.loads((out / "summary.json").read_text())
@@ -65,6 +67,7 @@ def test_run_acceptance_numbers(iso_run):
     assert 'law = "none"' in case and "radial_clearance_m = 5e-05" in case
 
 
+@pytest.mark.slow
 def test_bad_option_is_one_line_exit_2(tmp_path):
     proc = hipdyn("run", "--friction", "bogus", check=False)
     assert proc.returncode == 2

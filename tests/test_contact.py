@@ -64,6 +64,7 @@ def _rebound_ratio(chi: float, v0: float = 0.05, k: float = 5.45e11, m: float = 
     return -res["y"][1] / v0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("law", "restitution", "tolerance"),
                          [("lankarani-nikravesh", 0.9, 0.02), ("lankarani-nikravesh", 0.95, 0.01),
                           ("hunt-crossley", 0.9, 0.02), ("flores", 0.9, 0.01),

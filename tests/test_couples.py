@@ -169,6 +169,7 @@ def test_summary_and_history_carry_gravimetric_wear(small_result_dir):
             "gravimetric_wear_total_mg"} <= set(head)
 
 
+@pytest.mark.slow
 def test_hard_head_on_a_soft_liner_in_the_compiled_kernel():
     """The compiled Archard kernel gives each surface its own factor: with the same load and
     sliding the volume ratio head/cup is k_head/k_cup (1e-3 for CoCr on UHMWPE)."""

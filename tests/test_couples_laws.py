@@ -54,6 +54,7 @@ def test_cross_shear_of_a_rectangular_track_is_short_over_perimeter_half():
                                                                                 rel=1e-9, abs=0)
 
 
+@pytest.mark.slow
 def test_deposit_accumulates_the_tensor_of_the_node_track():
     """The solved-pressure wear's own accumulation gives the rectangle's CS = b/(a+b)."""
     dirs = np.array([[0.0, 1.0, 0.0]])           # one cup node on the y axis
@@ -116,6 +117,7 @@ def _solved_cycle(iso_gait, **material):
     return case, head, cup, kin, solver.cycle(kin)
 
 
+@pytest.mark.slow
 def test_solved_wear_area_law_volume_is_C_times_area_times_sliding(iso_gait):
     """Contact-area law on the ISO cycle: V_cup = C Σ_nodes a_i s_i ≈ C ∫A ds_centre."""
     c = 6e-9
@@ -138,6 +140,7 @@ def test_solved_wear_area_law_volume_is_C_times_area_times_sliding(iso_gait):
     assert v_head < 3e-3 * vol
 
 
+@pytest.mark.slow
 def test_solved_wear_cross_shear_of_the_iso_cycle(iso_gait):
     """CS of the ISO 14242-1 track: the cup nodes' work-weighted mean is near 0.193, derived
     independently from the gait for the cup node on the load axis (rotations of R(t) applied

@@ -74,6 +74,7 @@ def test_static_hertz_penetration_patch_and_pressure():
                                                             rel=5e-3, abs=0)
 
 
+@pytest.mark.slow
 def test_energy_conserved_without_dissipation():
     """No damping, no friction, constant load: E = T + (2/5)Kδ^2.5 − F·e drifts < 1e-6.
 
@@ -147,6 +148,7 @@ def test_kkt_path_equals_reduced_path(iso_gait):
     assert np.isfinite(kkt.stats["constraint_moment_Nm"]).all()
 
 
+@pytest.mark.slow
 def test_kkt_equals_reduced_with_friction_short_window(iso_gait):
     """Stribeck friction (stiff near zero slip): both paths agree over the first 50 ms."""
     case = Case().replace(integrator={"output_interval_s": 1e-3})
@@ -176,6 +178,7 @@ def test_pinocchio_kkt_matches_explicit_numpy_kkt():
         assert np.allclose(a1[3:], args[3] - 2 * 5.0 * args[5] - 25.0 * args[4], atol=1e-9)
 
 
+@pytest.mark.slow
 def test_the_hot_loop_is_loaded_from_numba_disk_cache():
     """A second process loads the compiled RKF45 loop instead of compiling it."""
     import os

@@ -36,6 +36,7 @@ def test_foundation_modulus_closed_form():
                                                      rel=1e-6, abs=0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("delta_um", [2.0, 10.0, 40.0])
 def test_foundation_force_matches_the_closed_form(delta_um, iso_gait):
     case = Case().replace(contact=FOUNDATION)
@@ -52,6 +53,7 @@ def test_foundation_force_matches_the_closed_form(delta_um, iso_gait):
     assert np.degrees(np.arccos(out @ axis / np.linalg.norm(out))) < 0.5, "resultant along e"
 
 
+@pytest.mark.slow
 def test_constant_load_settles_at_the_foundation_equilibrium():
     force = 2000.0
     case = Case().replace(contact=FOUNDATION, friction={"law": "none"},
@@ -67,6 +69,7 @@ def test_constant_load_settles_at_the_foundation_equilibrium():
     assert last.contact_force_N == pytest.approx(force, rel=2e-3, abs=0)
 
 
+@pytest.mark.slow
 def test_polyethylene_liner_with_the_foundation(tmp_path, iso_gait):
     """MoP on the elastic foundation: runs, obeys Archard's V = k ∫F ds, no Hertz caveat."""
     # a 30° simulator cup keeps the wide polyethylene patch clear of the rim

@@ -380,6 +380,7 @@ EDITS = st.lists(st.tuples(st.integers(0, 10_000),
                            st.integers(0, 6)), max_size=6)
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(base=st.sampled_from([VALID_CSV, VALID_STO, VALID_OLD_STO, VALID_OL]), edits=EDITS)
 def test_mutated_valid_files_raise_only_gait_error(tmp_path, base, edits):

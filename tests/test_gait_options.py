@@ -85,6 +85,7 @@ def test_parse_window():
     assert parse_window("0.618:1.853") == (0.618, 1.853)
 
 
+@pytest.mark.slow
 def test_gait_show_prints_summary(capsys):
     assert gait_show(_args("--gait", SUBJECT_CSV, show=True)) == 0
     out = capsys.readouterr().out
@@ -94,6 +95,7 @@ def test_gait_show_prints_summary(capsys):
     assert re.search(r"flexion +-21\.20 +20\.69 +41\.89", out)
 
 
+@pytest.mark.slow
 def test_gait_show_angles_only_and_left_side(capsys):
     assert gait_show(_args("--angles", KIN, "--side", "r", show=True)) == 0
     out = capsys.readouterr().out
@@ -102,6 +104,7 @@ def test_gait_show_angles_only_and_left_side(capsys):
         gait_show(_args("--angles", KIN, "--forces", JR, "--side", "l", show=True))
 
 
+@pytest.mark.slow
 def test_gait_show_plot_is_written(tmp_path, capsys):
     out = tmp_path / "cycle.png"
     assert gait_show(_args("--gait", "iso14242-1", "--body-mass", "75", "--plot", str(out),
@@ -130,6 +133,7 @@ def _cli_has_gait_show() -> bool:
     return subprocess.run([exe, "gait", "show", "--help"], capture_output=True).returncode == 0
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not _cli_has_gait_show(), reason="'hipdyn gait show' not wired yet")
 def test_cli_gait_show_end_to_end(tmp_path):
     ok = subprocess.run(["hipdyn", "gait", "show", "--gait", SUBJECT_CSV], capture_output=True,

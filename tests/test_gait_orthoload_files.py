@@ -178,6 +178,7 @@ def test_case_with_orthoload_forces_and_iso_angles(tmp_path):
     assert "OrthoLoad StandUp_H3" in cycle.name and "iso14242-1" in cycle.source
 
 
+@pytest.mark.slow
 def test_gait_show_states_where_the_angles_come_from(tmp_path, capsys):
     path = write_hip(tmp_path / "x.HIP")
     assert gait_show(_args("--forces", str(path), "--angles", "iso14242-1", show=True)) == 0
@@ -232,6 +233,7 @@ def test_bad_hip_is_one_line(tmp_path, kwargs, message):
     assert "\n" not in str(exc.value)
 
 
+@pytest.mark.slow
 def test_bad_trial_csv_is_one_line(tmp_path):
     path, _ = write_trial_csv(tmp_path / "t.csv", fres_scale=1.2)
     with pytest.raises(GaitError, match=r"t\.csv: the table, line \d+: the resultant [\d.]+ "
@@ -263,6 +265,7 @@ def test_orthoload_style_csv_with_fres_is_not_a_trial(tmp_path):
     assert is_orthoload_file(trial)
 
 
+@pytest.mark.slow
 def test_gait_show_plot_of_an_orthoload_trial(tmp_path, capsys):
     path, _ = write_trial_csv(tmp_path / "t.csv")
     plot = tmp_path / "t.png"

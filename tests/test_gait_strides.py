@@ -196,6 +196,7 @@ def test_stride_option_picks_one_stride(running):
     assert np.allclose(picked.cycle.evaluate(t)[3], window.cycle.evaluate(t)[3], rtol=1e-5, atol=0)
 
 
+@pytest.mark.slow
 def test_gait_show_reports_strides_and_ranges(running, capsys, tmp_path):
     _, _, angles, forces = running
     plot = tmp_path / "mean.png"
@@ -253,6 +254,7 @@ def test_case_file_gait_auto(running, tmp_path):
         gait_for_case(case_from_dict({"gait": {"window": "auto"}}), where="c.toml")
 
 
+@pytest.mark.slow
 def test_cli_gait_show_short_trial_is_one_line():
     """`hipdyn gait show` end to end: exit code 2 and one line for a short trial."""
     fail = subprocess.run([sys.executable, "-m", "hipdyn.cli", "gait", "show", "--angles", IK,
@@ -261,6 +263,7 @@ def test_cli_gait_show_short_trial_is_one_line():
     assert "no complete stride" in fail.stderr and "Traceback" not in fail.stderr
 
 
+@pytest.mark.slow
 def test_cli_run_case_with_gait_auto(tmp_path):
     """`hipdyn run CASE.toml` with [gait] window = "auto" and a GRF file, paths relative to
     the case file; the mean cycle drives the run and case.toml reruns it."""
@@ -295,6 +298,7 @@ def test_cli_run_case_with_gait_auto(tmp_path):
 # -- the seam blend ------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_gait_show_whole_running_trial_reports_the_data_range(running, capsys):
     """The issue's case: angles only, no window; the cycle's range is the data's."""
     _, _, angles, _ = running

@@ -24,6 +24,7 @@ def _dirs(n=200, seed=1):
     return u / np.linalg.norm(u, axis=1, keepdims=True)
 
 
+@pytest.mark.slow
 def test_unworn_gap_is_the_sphere_to_sphere_distance():
     e = np.array([10e-6, 45e-6, -8e-6])
     u = _dirs()
@@ -42,6 +43,7 @@ def test_unworn_gap_is_the_sphere_to_sphere_distance():
     assert np.max(np.abs(gh - (RC - np.linalg.norm(q, axis=1)))) < 1e-13
 
 
+@pytest.mark.slow
 def test_head_wear_enters_node_by_node_through_the_rotation():
     """A bump worn into the head (femur frame) opens the gap where R carries it, not elsewhere."""
     case = Case().replace(wear={"mesh_level": 6})
@@ -67,6 +69,7 @@ def test_head_wear_enters_node_by_node_through_the_rotation():
     assert np.max(np.abs((gh - gh0) - head.depth_m)) < 1e-12
 
 
+@pytest.mark.slow
 def test_conforming_dimple_widens_the_contact_without_overlap():
     """Cup dimple = the head sphere translated by d along the load: wider, lower, no overlap."""
     case = Case().replace(friction={"law": "none"}, wear={"mesh_level": 6},

@@ -325,6 +325,7 @@ def _tiny_period_csv(tmp: Path) -> Path:
                   f"[deg],rotation [deg],Fx [N],Fy [N],Fz [N]\n{rows}\n")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("label", list(HOSTILE))
 def test_hostile_input_is_one_line(label, tmp_path, small_result_dir, interrupted):
     build, fragment = HOSTILE[label]
@@ -362,6 +363,7 @@ def test_oserror_is_exit_2(monkeypatch, capsys):
                    "writable (and the free disk space)")
 
 
+@pytest.mark.slow
 def test_version_and_help():
     from hipdyn import __version__
     from hipdyn.couples import COUPLES
@@ -377,6 +379,7 @@ def test_version_and_help():
     assert "--mc" in sweep and "--no-wear" in sweep and "--friction" in sweep
 
 
+@pytest.mark.slow
 def test_failed_sweep_with_quiet_says_one_line(tmp_path):
     sweep = _sweep_file(tmp_path, '"geometry.radial_clearance_um" = [0.001]')
     proc = hipdyn("sweep", sweep, "--out", tmp_path / "o", "--quiet", "--workers", "1",

@@ -109,6 +109,7 @@ def test_iso_walking_does_not_impinge(iso_gait):
                            "impingement_time_fraction": 0.0}
 
 
+@pytest.mark.slow
 def test_deep_flexion_with_internal_rotation_impinges():
     """Flexion 110° with 30° internal rotation (rising from a low chair) takes the neck
     onto the anterior rim."""

@@ -5,6 +5,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 PACKAGE = Path(__file__).resolve().parents[1] / "hipdyn"
 
 
@@ -91,6 +93,7 @@ def test_the_cycle_finder_finds_a_planted_cycle():
     assert cycle is not None and "hipdyn.errors" in cycle and "hipdyn.params" in cycle
 
 
+@pytest.mark.slow
 def test_function_level_imports_are_in_the_graph():
     """simulate.compile_kernels imports the ISO gait inside the function."""
     assert "hipdyn.gait.iso14242" in import_graph()["hipdyn.simulate"]

@@ -2,10 +2,19 @@
 
 The wheel is built from a copy of the repository's package files (so the
 worktree gets no build/ or egg-info), installed into a fresh virtual
-environment that sees this interpreter's site-packages for the dependencies
-(nothing is downloaded but the build backend), and ``hipdyn run`` runs from a
-folder outside the repository, where only the installed package data can
-provide the URDF.
+environment that sees the site-packages of the interpreter running the suite
+for the dependencies (nothing is downloaded but the build backend), and
+``hipdyn run`` runs from a folder outside the repository, where only the
+installed package data can provide the URDF.
+
+The running interpreter may itself be a virtual environment (a contributor's
+``pip install -e '.[test]'`` in a venv).  ``venv`` builds every environment on
+the *base* interpreter, so ``system_site_packages=True`` would show the base
+interpreter's packages, not the venv's that hold pinocchio & co.  Instead the new
+environment gets a ``.pth`` file that adds this interpreter's site directories
+with ``site.addsitedir`` (so their own ``.pth`` files run too: the ``pin`` wheels
+put pinocchio on the path through ``cmeel.pth``), after its own site-packages, so
+the installed wheel still wins over an editable checkout.
 """
 
 from __future__ import annotations
@@ -13,8 +22,10 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import site
 import subprocess
 import sys
+import sysconfig
 import venv
 from pathlib import Path
 
@@ -22,8 +33,6 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ("pyproject.toml", "setup.py", "README.md", "hipdyn", "urdf", "gait_data")
-
-pytestmark = pytest.mark.slow
 
 
 def _copy_sources(dest: Path) -> None:
@@ -36,6 +45,52 @@ def _copy_sources(dest: Path) -> None:
             shutil.copy2(src, dest / name)
 
 
+def running_site_dirs() -> list[str]:
+    """The site directories of the interpreter running the tests (a venv's own, when in one)."""
+    dirs = [*site.getsitepackages(), sysconfig.get_path("purelib"),
+            sysconfig.get_path("platlib")]
+    if site.ENABLE_USER_SITE:
+        dirs.append(site.getusersitepackages())
+    out: list[str] = []
+    for d in dirs:
+        if d and os.path.isdir(d) and d not in out:
+            out.append(d)
+    return out
+
+
+def make_venv_seeing_this_interpreter(prefix: Path) -> Path:
+    """A virtual environment at ``prefix`` whose imports fall back on this interpreter's
+    packages (module docstring); returns its python."""
+    venv.create(prefix, system_site_packages=False, with_pip=False)
+    python = prefix / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
+    purelib = subprocess.run([str(python), "-c", "import sysconfig; "
+                              "print(sysconfig.get_path('purelib'))"], capture_output=True,
+                             text=True, check=True, timeout=120).stdout.strip()
+    lines = [f"import site; site.addsitedir({d!r})" for d in running_site_dirs()]
+    # 'zz': after any .pth the wheel installs in the venv's own site-packages
+    (Path(purelib) / "zz_hipdyn_test_parent_site.pth").write_text("\n".join(lines) + "\n")
+    return python
+
+
+@pytest.mark.slow
+def test_venv_sees_the_running_interpreters_dependencies(tmp_path):
+    """The helper's venv imports what this interpreter imports, from this interpreter's
+    site-packages, yet keeps its own prefix (a plain system-site venv fails this inside a
+    venv: ModuleNotFoundError: No module named 'pinocchio')."""
+    python = make_venv_seeing_this_interpreter(tmp_path / "venv")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    probe = subprocess.run([str(python), "-c", "import sys, pinocchio, coal, numba; "
+                            "print(sys.prefix); print(pinocchio.__file__)"],
+                           cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert probe.returncode == 0, probe.stderr[-3000:]
+    prefix, pin = probe.stdout.split()
+    assert Path(prefix).resolve() == (tmp_path / "venv").resolve()
+    here = subprocess.run([sys.executable, "-c", "import pinocchio; print(pinocchio.__file__)"],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert Path(pin) == Path(here.stdout.strip())
+
+
+@pytest.mark.slow
 def test_installed_wheel_runs_a_case_outside_the_repository(tmp_path):
     src = tmp_path / "src"
     src.mkdir()
@@ -49,8 +104,7 @@ def test_installed_wheel_runs_a_case_outside_the_repository(tmp_path):
     wheel = next(wheels.glob("hipdyn-*.whl"))
 
     prefix = tmp_path / "venv"
-    venv.create(prefix, system_site_packages=True, with_pip=False)
-    python = prefix / "bin" / "python"
+    python = make_venv_seeing_this_interpreter(prefix)
     install = subprocess.run([sys.executable, "-m", "pip", "--python", str(python), "install",
                               "--no-deps", "-q", str(wheel)], env=env, capture_output=True,
                              text=True, timeout=300)

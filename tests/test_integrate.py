@@ -139,6 +139,7 @@ def test_underflow_raises_integration_error_with_context():
     assert err.value.t < 1.0 + 1e-6
 
 
+@pytest.mark.slow
 def test_compiled_equals_python():
     rhs = numba.njit(_lotka)
     a = solve(rhs, (0, 3), [10.0, 5.0], atol=1e-9, rtol=1e-9, compiled=True)

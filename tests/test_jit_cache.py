@@ -65,6 +65,7 @@ def _run(pkg: Path, cache: Path, code: str) -> str:
     return out.stdout.strip()
 
 
+@pytest.mark.slow
 def test_editing_a_law_file_changes_the_kernel_that_inlines_it(tmp_path):
     pkg = _copy_package(tmp_path / "pkg")
     cache = tmp_path / "cache"
@@ -82,6 +83,7 @@ def test_editing_a_law_file_changes_the_kernel_that_inlines_it(tmp_path):
     assert len(list(cache.glob("numba-*"))) == 2, "a new key folder, the old one kept"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("imports", [
     "import hipdyn; import hipdyn.dynamics as m",
     "import hipdyn.dynamics as m",

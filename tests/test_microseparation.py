@@ -310,6 +310,7 @@ def test_case_section_units_and_round_trip():
     assert again.microseparation == ms
 
 
+@pytest.mark.slow
 def test_run_writes_the_keys_and_case_toml_reproduces_the_flag(tmp_path, capsys):
     path = tmp_path / "case.toml"
     path.write_text('[wear]\npressure = "hertz"\nmesh_level = 5\n')
@@ -397,6 +398,7 @@ def test_force_is_continuous_from_the_sphere_to_the_edge(iso_gait):
     assert middle == pytest.approx(0.5 * (hertz + law.force(delta)), rel=1e-3, abs=0)
 
 
+@pytest.mark.slow
 def test_foundation_nodes_carry_the_edge_rise():
     """The elastic foundation's cup node clearances hold the edge's rise above the sphere."""
     from hipdyn.contact.laws import ElasticFoundationModel
@@ -412,6 +414,7 @@ def test_foundation_nodes_carry_the_edge_rise():
         90.0 - case.geometry.cup_half_angle_deg)))
 
 
+@pytest.mark.slow
 def test_steep_polyethylene_cup_runs_its_cycle_with_edge_loading(tmp_path):
     """A 65° MoP cup puts the patch over the rim: the cycle completes and reports it.
 

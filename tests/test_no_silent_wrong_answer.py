@@ -244,6 +244,7 @@ def walk_kinematics():
     return WALK
 
 
+@pytest.mark.slow
 def test_generic_load_on_public_walking_kinematics(walk_kinematics, capsys, caplog):
     """OpenSim subject01 (kinematics and GRF only): one stride from the heel strikes."""
     args = ("--angles", walk_kinematics / "subject01_walk1_Kinematics.sto", "--grf",

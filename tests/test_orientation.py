@@ -152,6 +152,7 @@ def test_bad_orientation_names_the_key(geometry, needle):
     assert needle in msg and "\n" not in msg and msg.startswith("case.toml")
 
 
+@pytest.mark.slow
 def test_bad_convention_on_the_command_line(tmp_path):
     path = tmp_path / "case.toml"
     path.write_text('[geometry]\ncup_angle_convention = "sagittal"\n')

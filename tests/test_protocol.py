@@ -21,6 +21,7 @@ def _proto(activities, **head):
     return protocol_from_dict({**BASE, "protocol": head, "activities": activities}, "p.toml")
 
 
+@pytest.mark.slow
 def test_one_activity_equals_run_case(tmp_path):
     proto = _proto([{"name": "walking", "gait": "iso14242-1", "cycles_per_year": 0.4e6}],
                    years=1)
@@ -39,6 +40,7 @@ def test_one_activity_equals_run_case(tmp_path):
     assert (tmp_path / "p" / "wear_cup.npz").is_file()
 
 
+@pytest.mark.slow
 def test_two_activities_add_up_and_share_the_surfaces(tmp_path):
     proto = _proto([{"name": "iso", "gait": "iso14242-1", "cycles_per_year": 0.3e6},
                     {"name": "subject01", "file": SUBJECT, "fraction": 0.5}],
@@ -102,6 +104,7 @@ def test_load_protocol_file_and_relative_paths(tmp_path):
                                             "cycles_per_year": 1}]})
 
 
+@pytest.mark.slow
 def test_hipdyn_run_takes_a_protocol_file(tmp_path):
     """`hipdyn run PROTOCOL.toml` runs the activities; gait options beside it are refused."""
     import json

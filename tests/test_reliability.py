@@ -65,6 +65,7 @@ def reference(case_file, tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_sigkill_then_resume_gives_the_same_summary(case_file, reference, tmp_path):
     out = tmp_path / "killed"
     proc = _start(case_file, out)
@@ -131,6 +132,7 @@ def _check_complete_files(out: Path) -> None:
             assert len(lines) == lines.index("end_header") + 1 + n_v + n_f
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fraction", [0.2, 0.8, 0.97])
 def test_sigkill_never_leaves_a_truncated_file(case_file, reference, tmp_path, fraction):
     """Kill at several moments of the run (late ones land in the final writes)."""
@@ -150,6 +152,7 @@ def test_sigkill_never_leaves_a_truncated_file(case_file, reference, tmp_path, f
         assert not (out / "summary.json").exists() or _summary(out)
 
 
+@pytest.mark.slow
 def test_determinism(small_case, iso_gait, small_result_dir, tmp_path):
     run_case(small_case, iso_gait, tmp_path / "again")
     a = json.loads((small_result_dir / "summary.json").read_text())
@@ -179,6 +182,7 @@ def test_non_physical_load_stops_with_time_state_and_remedy(tmp_path):
     assert state["state"] == "failed" and "penetration" in state["error"]
 
 
+@pytest.mark.slow
 def test_step_budget_names_the_cause(tmp_path):
     """A friction regularisation far too small makes the ODE stiff: a clear stop, not a hang."""
     case = Case().replace(friction={"regularisation_velocity_m_per_s": 1e-9},
@@ -199,6 +203,7 @@ def _write(path: Path, text: str) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_partial_results_kept_when_a_later_update_fails(tmp_path, monkeypatch):
     """Checkpointed updates survive a failure in a later one, and the directory says so."""
     import hipdyn.runner as runner

@@ -199,6 +199,7 @@ def test_cycle_plot_covers_one_cycle(small_result_dir):
         rel=0.02, abs=0)
 
 
+@pytest.mark.slow
 def test_html_report_is_self_contained(pair, tmp_path):
     path = write_html_report(list(pair), tmp_path / "r.html", labels=["full", "half"])
     text = path.read_text(encoding="utf-8")
@@ -218,6 +219,7 @@ def test_html_report_is_self_contained(pair, tmp_path):
     assert "half / full" in text and "volumetric_wear_total_mm3_per_Mc" in text
 
 
+@pytest.mark.slow
 def test_cli_compare_prints_and_writes(pair, tmp_path, capsys):
     first, second = pair
     csv, report = tmp_path / "c.csv", tmp_path / "c.html"

@@ -65,6 +65,7 @@ def _summary(out: Path) -> dict:
 
 # ---- stale results -----------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_force_replaces_a_wear_run_and_leaves_no_stale_wear(small_result_dir, tmp_path):
     out = tmp_path / "r"
     shutil.copytree(small_result_dir, out)
@@ -118,6 +119,7 @@ def test_lock_is_exclusive_and_released(tmp_path):
     DirectoryLock(tmp_path).acquire().release()
 
 
+@pytest.mark.slow
 def test_concurrent_writer_is_refused_and_status_is_live(tmp_path):
     case = tmp_path / "case.toml"
     case.write_text(LONG_CASE)
@@ -170,6 +172,7 @@ def reference(two_updates, tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_resume_without_a_checkpoint_starts_from_scratch(two_updates, reference, tmp_path):
     """Killed before the first checkpoint: case.toml and gait.npz suffice."""
     out = tmp_path / "run"
@@ -184,6 +187,7 @@ def test_resume_without_a_checkpoint_starts_from_scratch(two_updates, reference,
     assert not any(".tmp" in p.name for p in out.iterdir())
 
 
+@pytest.mark.slow
 def test_resume_continues_from_the_checkpoint(two_updates, reference, tmp_path, monkeypatch):
     import hipdyn.runner as runner
 
@@ -223,6 +227,7 @@ def test_resume_refuses_a_case_that_differs_from_case_toml(two_updates, tmp_path
 
 # ---- what the summary says ---------------------------------------------------------------
 
+@pytest.mark.slow
 def test_quasistatic_with_friction_says_friction_is_ignored(tmp_path):
     proc = hipdyn("run", "--mode", "quasistatic", "--no-wear", "--out", tmp_path / "q")
     assert proc.returncode == 0, proc.stderr
@@ -231,6 +236,7 @@ def test_quasistatic_with_friction_says_friction_is_ignored(tmp_path):
     assert "friction is ignored" in proc.stdout
 
 
+@pytest.mark.slow
 def test_zero_load_and_wear_beyond_the_clearance_are_warned(tmp_path):
     iso = iso14242_1()
     zero = GaitCycle(iso.time_s, iso.angles_rad, np.zeros_like(iso.force_N), iso.period_s,
@@ -249,6 +255,7 @@ def test_zero_load_and_wear_beyond_the_clearance_are_warned(tmp_path):
     assert any("exceeds the radial clearance" in w for w in summary["warnings"])
 
 
+@pytest.mark.slow
 def test_progress_lines_when_stderr_is_not_a_terminal(tmp_path):
     proc = hipdyn("run", "--friction", "none", "--mc", "0.5", "--update-every", "0.25",
                   "--out", tmp_path / "p")
@@ -266,6 +273,7 @@ def test_progress_lines_when_stderr_is_not_a_terminal(tmp_path):
 
 # ---- case.toml reproduces the run --------------------------------------------------------
 
+@pytest.mark.slow
 def test_opensim_run_is_reproduced_by_its_case_toml(tmp_path):
     first = tmp_path / "first"
     proc = hipdyn("run", "--angles", OPENSIM / "subject01_walk1_Kinematics.sto", "--forces",
@@ -284,6 +292,7 @@ def test_opensim_run_is_reproduced_by_its_case_toml(tmp_path):
     assert a.equals(b)
 
 
+@pytest.mark.slow
 def test_csv_gait_lands_in_gait_file(tmp_path):
     csv = ROOT / "gait_data" / "iso14242-1.csv"
     proc = hipdyn("run", "--gait", csv, "--no-wear", "--out", tmp_path / "c", "--quiet")

@@ -31,6 +31,7 @@ def _run(*args, cwd):
                           capture_output=True, text=True, timeout=300, env=env)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("label", "line", "fragment"), BAD_RIM, ids=[b[0] for b in BAD_RIM])
 def test_bad_rim_key_is_one_line_from_the_cli(label, line, fragment, tmp_path):
     case = tmp_path / "case.toml"

@@ -28,6 +28,7 @@ def running_in(case, iso_gait):
     return quasistatic_running_in(case, iso_gait, 1.0, samples=100, cells=32)
 
 
+@pytest.mark.slow
 def test_linear_rate_falls_monotonically_volume_stays_archard(running_in):
     cup = [r["linear_rate_cup_um_per_Mc"] for r in running_in]
     head = [r["linear_rate_head_um_per_Mc"] for r in running_in]
@@ -44,6 +45,7 @@ def test_linear_rate_falls_monotonically_volume_stays_archard(running_in):
     assert radius[-1] > 1.1 * radius[0], "the contact widens"
 
 
+@pytest.mark.slow
 def test_halving_the_interval_changes_linear_wear_by_under_2_percent(case, iso_gait,
                                                                       running_in):
     fine = quasistatic_running_in(case, iso_gait, 1.0, samples=100, cells=32, scale=0.5)
@@ -84,6 +86,7 @@ def test_increment_filter_keeps_volume_and_patch_shape(case):
     assert out.max() == pytest.approx(patch.max(), rel=0.03, abs=0)
 
 
+@pytest.mark.slow
 def test_calibrated_law_matches_the_solver_on_worn_surfaces(iso_gait):
     """The RHS table reproduces the solver's force within 2 % off its nodes (item 3)."""
     from hipdyn.contact.calibrated import FIT_FRACTIONS, build_table, table_arrays, table_contact
@@ -117,6 +120,7 @@ def test_calibrated_law_matches_the_solver_on_worn_surfaces(iso_gait):
         assert fn == pytest.approx(table.force(kin.time_s[j], e), rel=1e-9, abs=0)
 
 
+@pytest.mark.slow
 def test_measured_depth_feedback_stays_below_the_stability_bound(case, iso_gait):
     """Seed a 1 nm node-scale roughness on the cup (linear regime) and measure how much one
     cycle's wear feeds back on it: the filtered rate must be positive (it wears the rough
@@ -146,6 +150,7 @@ def test_measured_depth_feedback_stays_below_the_stability_bound(case, iso_gait)
     assert rate["filtered"] < 0.5 * rate["bare"], rate
 
 
+@pytest.mark.slow
 def test_runner_solved_schedule_history_and_fixed_interval_warning(tmp_path, iso_gait):
     """wear.pressure = "solved" through the runner: ΔN, G and the reason per update in
     wear_history.csv; a fixed unstable-for-monotone interval speaks in the summary."""
@@ -201,6 +206,7 @@ def test_guards_speak():
     assert out == ["[sliding] a", "[rim overlap] c"]
 
 
+@pytest.mark.slow
 def test_solved_schedule_resumes_exactly(tmp_path, iso_gait, monkeypatch):
     """Interrupted after a checkpoint, a resumed solved run ends with the same numbers."""
     from hipdyn.runner import run_case

@@ -22,6 +22,7 @@ def _history(out) -> pd.DataFrame:
     return pd.read_csv(out / "wear_history.csv")
 
 
+@pytest.mark.slow
 def test_last_update_is_cut_at_the_horizon(tmp_path, iso_gait):
     """0.025 Mc in 0.01 Mc updates: 0.01 + 0.01 + 0.005, and the worn volume is the sum of
     each update's rate times its own length."""
@@ -39,6 +40,7 @@ def test_last_update_is_cut_at_the_horizon(tmp_path, iso_gait):
         whole["volumetric_wear_total_mm3_per_Mc"], rel=1e-3, abs=0)
 
 
+@pytest.mark.slow
 def test_several_measured_cycles_are_averaged_not_summed(tmp_path, iso_gait):
     """Quasi-static cycles are identical: two measured cycles give one cycle's rate."""
     one = run_case(_case(horizon_Mc=0.01), iso_gait, tmp_path / "one")
@@ -68,6 +70,7 @@ def test_warmup_cycles_record_no_wear(small_result_dir, small_case):
                                                                          abs=0)
 
 
+@pytest.mark.slow
 def test_resume_before_the_cut_last_update(tmp_path, iso_gait, monkeypatch):
     """A run of 0.025 Mc in 0.01 Mc updates killed after its second update resumes into
     the cut third one and ends with the numbers of an uninterrupted run."""

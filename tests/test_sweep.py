@@ -302,6 +302,7 @@ def real_sweep(tmp_path_factory):
     return sweep, result, elapsed, leftovers, root
 
 
+@pytest.mark.slow
 def test_real_sweep_runs_the_good_cases_and_records_the_failures(real_sweep):
     sweep, result, elapsed, leftovers, _ = real_sweep
     assert elapsed < 100
@@ -324,6 +325,7 @@ def test_real_sweep_runs_the_good_cases_and_records_the_failures(real_sweep):
         assert pd.isna(row["peak_contact_force_N"])
 
 
+@pytest.mark.slow
 def test_real_sweep_table_holds_the_summaries(real_sweep):
     _, result, _, _, _ = real_sweep
     table = result.table
@@ -352,6 +354,7 @@ def test_real_sweep_table_holds_the_summaries(real_sweep):
     assert (result.out_dir / "sweep.toml").read_text().startswith('name = "tiny"')
 
 
+@pytest.mark.slow
 def test_rerun_skips_finished_cases_and_retries_failed_ones(real_sweep, capsys):
     _, result, _, _, root = real_sweep
     done = result.table[result.table["status"] == STATUS_COMPLETE]

@@ -258,6 +258,7 @@ def _top_colour_position(fig, ax, cmap_name="viridis"):
     return ax.transData.inverted().transform(px)[0]
 
 
+@pytest.mark.slow
 def test_synthetic_spot_lands_at_its_projected_position(spot_dir):
     fig = maps.wear_maps_figure(spot_dir[0], tracks=False)
     axes = _map_axes(fig)
@@ -270,6 +271,7 @@ def test_synthetic_spot_lands_at_its_projected_position(spot_dir):
     assert (x, y) == pytest.approx((0.0, 0.0), abs=0.25)
 
 
+@pytest.mark.slow
 def test_save_wear_maps_is_atomic(spot_dir, tmp_path):
     out = tmp_path / "maps.png"
     out.write_bytes(b"old")
@@ -403,6 +405,7 @@ def test_cli_writes_html_and_png(capsys, spot_dir, tmp_path):
     assert html.read_text(encoding="utf-8").startswith("\n") and png.stat().st_size > 10_000
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stop_signal", [signal.SIGINT, signal.SIGTERM], ids=["ctrl-c", "term"])
 def test_cli_server_prints_url_and_stops_cleanly(small_result_dir, stop_signal):
     """The real command: localhost sockets only; Ctrl-C or SIGTERM ends it with exit code 0."""

@@ -96,6 +96,7 @@ def dynamic_and_quasistatic(tmp_path_factory, small_case, iso_gait):
     return root, dyn, qs
 
 
+@pytest.mark.slow
 def test_dynamic_frictionless_within_5_percent_of_quasistatic(dynamic_and_quasistatic):
     _, dyn, qs = dynamic_and_quasistatic
     for key in ("volumetric_wear_total_mm3_per_Mc", "volumetric_wear_cup_mm3_per_Mc",
@@ -103,6 +104,7 @@ def test_dynamic_frictionless_within_5_percent_of_quasistatic(dynamic_and_quasis
         assert dyn[key] == pytest.approx(qs[key], rel=0.05, abs=0), key
 
 
+@pytest.mark.slow
 def test_frictionless_founding_case_in_literature_band(dynamic_and_quasistatic):
     _, dyn, _ = dynamic_and_quasistatic
     assert 1.0 <= dyn["linear_wear_cup_um_per_Mc"] <= 5.0
@@ -112,6 +114,7 @@ def test_frictionless_founding_case_in_literature_band(dynamic_and_quasistatic):
         dyn["volumetric_wear_cup_mm3_per_Mc"], rel=0.03, abs=0)
 
 
+@pytest.mark.slow
 def test_archard_global_identity_from_the_time_series(dynamic_and_quasistatic, small_case):
     """V per cycle = k Σ F_N |v_T| Δt: the wear fields agree with the time series."""
     root, _, _ = dynamic_and_quasistatic
@@ -127,6 +130,7 @@ def test_archard_global_identity_from_the_time_series(dynamic_and_quasistatic, s
     assert first_rate == pytest.approx(k * work * 1e6 * 1e9, rel=0.01, abs=0)
 
 
+@pytest.mark.slow
 def test_result_files(dynamic_and_quasistatic):
     root, dyn, _ = dynamic_and_quasistatic
     for key in ("linear_wear_cup_um_per_Mc", "linear_wear_head_um_per_Mc",
@@ -146,6 +150,7 @@ def test_result_files(dynamic_and_quasistatic):
     assert json.loads((root / "dynamic" / "status.json").read_text())["state"] == "complete"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(COUPLES))
 def test_each_couple(name, tmp_path, iso_gait):
     """Each named set loads, runs, obeys Archard's V = k ∫F ds per surface, carries its caveats.

@@ -81,6 +81,7 @@ def _per_cycle(depth_m, case):
     return depth_m / (case.wear.update_interval_Mc * 1e6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("mode", "factor"), [("peak", 1.0), ("mean", 2.0 / 3.0)])
 def test_uniform_pressure_modes_wear_at_p0_and_two_thirds_p0(runs, mode, factor):
     """Peak and mean modes: the deepest cup node wears k·(p0 or 2p0/3)·R·4A per cycle."""
@@ -92,6 +93,7 @@ def test_uniform_pressure_modes_wear_at_p0_and_two_thirds_p0(runs, mode, factor)
                                                                  rel=0.005, abs=0)
 
 
+@pytest.mark.slow
 def test_cup_wear_sits_under_the_patch_with_the_hertz_shape(runs):
     """Hertz mode: depth ∝ √(1 − ρ²/a²)·|ẑ × u| inside ρ < a, nothing outside."""
     case, _, res = runs["hertz"]
@@ -118,6 +120,7 @@ def test_cup_wear_sits_under_the_patch_with_the_hertz_shape(runs):
     assert rho[np.argmax(cup.depth_m)] < 0.05 * a
 
 
+@pytest.mark.slow
 def test_head_track_lies_on_the_flexion_arc_with_the_swept_ellipsoid_profile(runs):
     """Head (femur frame): wear only on the arc of longitudes θ0 ± A, ±a wide; across the
     fully swept middle the depth is ∝ 1 − d²/a² and equals 2·k·p0·πa/2·(1 − d²/a²)."""
@@ -149,6 +152,7 @@ def test_head_track_lies_on_the_flexion_arc_with_the_swept_ellipsoid_profile(run
     assert np.max(ratio) / np.min(ratio) < 1.06
 
 
+@pytest.mark.slow
 def test_head_centre_velocity_enters_the_slip(tmp_path):
     """Load swinging by φ = B sin(2πt) while the femur flexes by A sin(2πt): the head
     centre moves at (c + δ)φ̇ against the surface's R θ̇, so the slip of the contact
@@ -175,6 +179,7 @@ def test_head_centre_velocity_enters_the_slip(tmp_path):
         assert 0.98 <= per_cycle / v_mm3 < 1.04, surface
 
 
+@pytest.mark.slow
 def test_normal_approach_is_not_slip(tmp_path):
     """A load pulsing at 20 Hz makes the head centre approach and leave the cup at
     δ̇ ~ 0.2 mm/s, comparable to the sliding speed R θ̇ of a 0.005 rad flexion: Archard

@@ -188,6 +188,7 @@ def test_solved_hertz_patch_above_the_threshold():
                                   rel=1e-9, abs=0)
 
 
+@pytest.mark.slow
 def test_centred_founding_run_wears_as_archard(iso_gait, tmp_path):
     """The founding couple under the transition law: its centred ISO pressure (~120 MPa)
     stays far below p_c (2.09 GPa), so the run is bit-for-bit the Archard run."""
@@ -271,6 +272,7 @@ def test_bad_transition_keys_name_the_key(material, key):
     assert "\n" not in str(err.value)
 
 
+@pytest.mark.slow
 def test_cli_bad_transition_key_is_one_line_and_exit_2(tmp_path):
     f = tmp_path / "case.toml"
     f.write_text("[material]\nsevere_factor_ratio = 0.2\n[wear]\nmesh_level = 4\n")
@@ -281,6 +283,7 @@ def test_cli_bad_transition_key_is_one_line_and_exit_2(tmp_path):
     assert "material.head_severe_factor_ratio = 0.2: must be in [1, 1e6]" in r.stderr
 
 
+@pytest.mark.slow
 def test_kernel_mode_run_warns_when_its_pressure_reaches_the_onset(iso_gait, tmp_path):
     """In the Hertz-patch mode a transition surface wears its mild factor: the volume is the
     Archard run's, and with p_c below the run's ~117 MPa peak the summary says so."""

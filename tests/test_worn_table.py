@@ -58,6 +58,7 @@ def _check_against_solver(case, gait, head, cup, kin, solver, picks):
     return np.array(errors)
 
 
+@pytest.mark.slow
 def test_rhs_force_matches_the_solver_on_a_worn_geometry(case, iso_gait):
     head, cup = surfaces_for(case)
     quasistatic_running_in(case, iso_gait, 0.6, samples=50, cells=32, surfaces=(head, cup))
@@ -78,6 +79,7 @@ def test_rhs_force_matches_the_solver_on_a_worn_geometry(case, iso_gait):
     assert abs(old / f - 1.0) > 0.1
 
 
+@pytest.mark.slow
 def test_unworn_table_reproduces_hertz(case, iso_gait):
     head, cup = surfaces_for(case)
     kin = CycleKinematics.quasistatic(iso_gait, 100, case.geometry.radial_clearance_m)
