@@ -33,3 +33,24 @@ def small_result_dir(tmp_path_factory, small_case, iso_gait):
     out = tmp_path_factory.mktemp("result") / "small"
     run_case(small_case, iso_gait, out)
     return out
+
+
+#: a test not marked slow that takes longer than this is listed at the end of the run
+UNMARKED_SLOW_S = 5.0
+_unmarked_slow: list[tuple[str, float]] = []
+
+
+def pytest_runtest_logreport(report):
+    """Collect tests over :data:`UNMARKED_SLOW_S` that the fast lane would still run."""
+    if report.when == "call" and report.duration > UNMARKED_SLOW_S \
+            and "slow" not in report.keywords:
+        _unmarked_slow.append((report.nodeid, report.duration))
+
+
+def pytest_terminal_summary(terminalreporter):
+    """Name them, so that ``pytest -m "not slow"`` stays the quick inner loop."""
+    if _unmarked_slow:
+        terminalreporter.write_sep("-", f"tests over {UNMARKED_SLOW_S:g} s without "
+                                        "@pytest.mark.slow (docs/development.md)")
+        for nodeid, seconds in sorted(_unmarked_slow, key=lambda x: -x[1]):
+            terminalreporter.write_line(f"{seconds:6.1f}s {nodeid}")

@@ -5,7 +5,8 @@ Options (:func:`add_gait_input_arguments`)::
 
     --gait NAME_OR_FILE   built-in cycle (iso14242-1, ...) or a hipdyn CSV
     --angles FILE         OpenSim IK .mot / coordinates .sto
-    --forces FILE         OpenSim JointReaction .sto, or an OrthoLoad-style .csv
+    --forces FILE         OpenSim JointReaction .sto, an OrthoLoad-style .csv, or
+                          "generic" (hipdyn.gait.generic: angles-only trials)
     --side {r,l}          hip of the OpenSim files (default r)
     --body-mass KG        patient mass (for %BW)
     --window T0:T1|auto   cut one cycle [s] out of the OpenSim trial, or find every
@@ -72,8 +73,10 @@ def add_gait_input_arguments(parser: argparse.ArgumentParser, *,
                    help=f"built-in cycle ({', '.join(BUILTIN)}) or a hipdyn gait CSV")
     g.add_argument("--angles", metavar="FILE",
                    help="OpenSim IK .mot or coordinates .sto (hip_flexion_<side>, ...)")
-    forces_help = ("OpenSim JointReaction .sto (hip_<side>_on_femur_<side>_in_*), or an "
-                   "OrthoLoad-style .csv; needs --angles")
+    forces_help = ("OpenSim JointReaction .sto (hip_<side>_on_femur_<side>_in_*), an "
+                   "OrthoLoad-style .csv, or 'generic' (a walking load of "
+                   f"{PEAK_BODY_WEIGHTS:g} × body weight, not measured; needs --body-mass); "
+                   "needs --angles")
     if allow_angles_only:
         forces_help += "; optional here (angles alone are shown)"
     g.add_argument("--forces", metavar="FILE", help=forces_help)
