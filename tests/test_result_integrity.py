@@ -68,6 +68,7 @@ def _summary(out: Path) -> dict:
 
 # ---- stale results -----------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_force_replaces_a_wear_run_and_leaves_no_stale_wear(small_result_dir, tmp_path):
     out = tmp_path / "r"
     shutil.copytree(small_result_dir, out)
@@ -121,6 +122,7 @@ def test_lock_is_exclusive_and_released(tmp_path):
     DirectoryLock(tmp_path).acquire().release()
 
 
+@pytest.mark.slow
 def test_concurrent_writer_is_refused_and_status_is_live(tmp_path):
     case = tmp_path / "case.toml"
     case.write_text(LONG_CASE)
@@ -173,6 +175,7 @@ def reference(two_updates, tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_resume_without_a_checkpoint_starts_from_scratch(two_updates, reference, tmp_path):
     """Killed before the first checkpoint: case.toml and gait.npz suffice."""
     out = tmp_path / "run"
@@ -187,6 +190,7 @@ def test_resume_without_a_checkpoint_starts_from_scratch(two_updates, reference,
     assert not any("hipdyn-tmp" in p.name for p in out.iterdir())
 
 
+@pytest.mark.slow
 def test_resume_continues_from_the_checkpoint(two_updates, reference, tmp_path, monkeypatch):
     import hipdyn.runner as runner
 
@@ -224,6 +228,7 @@ def test_resume_refuses_a_case_that_differs_from_case_toml(two_updates, tmp_path
 
 # ---- what the summary says ---------------------------------------------------------------
 
+@pytest.mark.slow
 def test_quasistatic_with_friction_says_friction_is_ignored(tmp_path):
     proc = hipdyn("run", "--mode", "quasistatic", "--no-wear", "--out", tmp_path / "q")
     assert proc.returncode == 0, proc.stderr
@@ -232,6 +237,7 @@ def test_quasistatic_with_friction_says_friction_is_ignored(tmp_path):
     assert "friction is ignored" in proc.stdout
 
 
+@pytest.mark.slow
 def test_zero_load_and_wear_beyond_the_clearance_are_warned(tmp_path):
     iso = iso14242_1()
     zero = GaitCycle(iso.time_s, iso.angles_rad, np.zeros_like(iso.force_N), iso.period_s,
@@ -258,6 +264,7 @@ def test_a_horizon_no_implant_lives_is_refused_before_anything_runs(tmp_path):
     assert not (tmp_path / "r").exists()
 
 
+@pytest.mark.slow
 def test_progress_lines_when_stderr_is_not_a_terminal(tmp_path):
     proc = hipdyn("run", "--friction", "none", "--mc", "0.5", "--update-every", "0.25",
                   "--out", tmp_path / "p")
@@ -275,6 +282,7 @@ def test_progress_lines_when_stderr_is_not_a_terminal(tmp_path):
 
 # ---- case.toml reproduces the run --------------------------------------------------------
 
+@pytest.mark.slow
 def test_opensim_run_is_reproduced_by_its_case_toml(tmp_path):
     first = tmp_path / "first"
     proc = hipdyn("run", "--angles", OPENSIM / "subject01_walk1_Kinematics.sto", "--forces",
@@ -293,6 +301,7 @@ def test_opensim_run_is_reproduced_by_its_case_toml(tmp_path):
     assert a.equals(b)
 
 
+@pytest.mark.slow
 def test_csv_gait_lands_in_gait_file(tmp_path):
     csv = ROOT / "gait_data" / "iso14242-1.csv"
     proc = hipdyn("run", "--gait", csv, "--no-wear", "--out", tmp_path / "c", "--quiet")
