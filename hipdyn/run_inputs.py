@@ -9,6 +9,7 @@ import numpy as np
 
 from hipdyn.errors import CaseError, GaitError, ResultsError
 from hipdyn.gait.cycle import GaitCycle
+from hipdyn.gait.generic import generic_load_warning
 from hipdyn.params import Case, case_from_dict
 from hipdyn.results import (
     CASE_FILE,
@@ -38,6 +39,9 @@ def gait_warnings(gait: GaitCycle) -> list[str]:
         out.append(f"gait '{gait.name}': the hip load is zero throughout (below 1 N), so the "
                    "head never presses on the cup and no wear can result; check the force "
                    "columns of the gait input")
+    generic = generic_load_warning(gait)
+    if generic:
+        out.append(generic)
     return out
 
 

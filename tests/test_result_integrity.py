@@ -256,6 +256,7 @@ def test_zero_load_and_wear_beyond_the_clearance_are_warned(tmp_path):
     assert any("exceeds the radial clearance" in w for w in summary["warnings"])
 
 
+@pytest.mark.slow
 def test_a_horizon_no_implant_lives_is_refused_before_anything_runs(tmp_path):
     """1e9 Mc as one update used to run on for minutes with no output."""
     proc = hipdyn("run", "--mc", "1e9", "--update-every", "1e9", "--out", tmp_path / "r")

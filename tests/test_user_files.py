@@ -23,6 +23,9 @@ from hipdyn.params import Case
 from hipdyn.resultdir import Manifest, ResultDir, gait_csv_text, write_npz_atomic
 from hipdyn.results import MANIFEST_FILE
 
+#: each test starts hipdyn processes (seconds each); the manifest unit tests are fast
+SLOW = pytest.mark.slow
+
 
 def hipdyn(*args, **kw):
     return subprocess.run([sys.executable, "-m", "hipdyn.cli", *map(str, args)],
@@ -66,6 +69,7 @@ def wear_run(small, tmp_path_factory) -> Path:
     return out
 
 
+@SLOW
 def test_inputs_in_the_output_folder_are_never_replaced(tmp_path):
     """`hipdyn run proj/case.toml --gait proj/gait.csv --out proj --force` once deleted
     gait.csv and replaced case.toml: a bare case.toml made the folder count as a run."""
@@ -85,6 +89,7 @@ def test_inputs_in_the_output_folder_are_never_replaced(tmp_path):
     assert sorted(p.name for p in proj.iterdir()) == ["case.toml", "gait.csv"]
 
 
+@SLOW
 def test_user_files_survive_a_run_force_and_resume(small, wear_run, tmp_path):
     out = tmp_path / "run"
     shutil.copytree(wear_run, out)
@@ -113,6 +118,7 @@ def test_user_files_survive_a_run_force_and_resume(small, wear_run, tmp_path):
     _intact(top | vtk | edited)
 
 
+@SLOW
 def test_a_fresh_folder_keeps_files_named_like_temporaries(small, tmp_path):
     out = tmp_path / "fresh"
     files = _plant(out)
@@ -122,6 +128,7 @@ def test_a_fresh_folder_keeps_files_named_like_temporaries(small, tmp_path):
     assert not [p for p in out.iterdir() if "hipdyn-tmp" in p.name]
 
 
+@SLOW
 def test_a_protocol_keeps_the_result_directory_rules(wear_run, tmp_path):
     out = tmp_path / "run"
     shutil.copytree(wear_run, out)
