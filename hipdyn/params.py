@@ -375,9 +375,14 @@ def merge_layers(layers: Iterable[dict[str, Any]], where: str) -> dict[str, Any]
                 out[section] = {}
             merged = out[section]
             names = set(section_field_types(section)) if section in SECTIONS else set()
+            here: dict[str, str] = {}  # field -> the key of this layer that set it
             for key, value in values.items():
                 target = _field_of(key, names)
                 if target is not None:
+                    if target in here:  # two spellings in one layer: they must agree
+                        _check_spellings(section, here[target], values[here[target]], key,
+                                         value, names, where)
+                    here[target] = key
                     for other in [k for k in merged if _field_of(k, names) == target]:
                         del merged[other]
                 merged[key] = value
@@ -394,6 +399,18 @@ def merge_layers(layers: Iterable[dict[str, Any]], where: str) -> dict[str, Any]
     return out
 
 
+def _check_spellings(section: str, first_key: str, first: Any, key: str, value: Any,
+                     names: set[str], where: str) -> None:
+    """Refuse one field given twice in one layer with different values (in SI)."""
+    def si(k, v):
+        factor = resolve_key(k, names)[1]
+        number = isinstance(v, (int, float)) and not isinstance(v, bool)
+        return float(v) * factor if number else v
+
+    _check_same_value(section, first_key, first, key, value, si(first_key, first), si(key, value),
+                      where)
+
+
 def _field_of(key: str, names: set[str]) -> str | None:
     """The field of ``names`` that ``key`` sets (in any unit spelling), or None."""
     try:
@@ -408,7 +425,6 @@ def _build_section(name: str, values: dict[str, Any], base, where: str):
     types = section_field_types(name)
     names = set(types)
     kwargs = {}
-    spelt: dict[str, str] = {}  # field -> the key that set it (a unit spelling may repeat it)
     for key, value in values.items():
         if (name, key) in RENAMED_KEYS:
             raise CaseError(f"{where}: {RENAMED_KEYS[name, key](value)}")
@@ -417,12 +433,9 @@ def _build_section(name: str, values: dict[str, Any], base, where: str):
         except KeyError:
             raise CaseError(_unknown(f"key in [{name}]", key, names, where,
                                      key_in_users_unit(key, names))) from None
-        si = coerce_value(value, factor, types[field_name], f"{where}: {name}.{key}")
-        if field_name in spelt:
-            _check_same_value(name, spelt[field_name], values[spelt[field_name]], key, value,
-                              kwargs[field_name], si, where)
-        spelt[field_name] = key
-        kwargs[field_name] = si
+        # merge_layers left one spelling per field (and refused two that disagree)
+        kwargs[field_name] = coerce_value(value, factor, types[field_name],
+                                          f"{where}: {name}.{key}")
     if name == "material":
         for short in BOTH_SURFACES:
             both = kwargs.pop(short, None)

@@ -18,14 +18,12 @@ from hipdyn.cli import main
 from hipdyn.errors import ResultsError
 from hipdyn.report import (
     compare_table,
-    equal_area_projection,
-    load_wear_history,
     parameter_table,
-    plot_cycle,
     summary_table,
     write_html_report,
     write_table_csv,
 )
+from hipdyn.report_figures import equal_area_projection, load_wear_history, plot_cycle
 from hipdyn.resultdir import ResultDir, write_json_atomic
 
 

@@ -123,9 +123,9 @@ def test_track_length_is_per_cycle_over_several_cycles():
     both = track_metrics(pd.concat(frames, ignore_index=True), case)
     single = track_metrics(frames[0], case)
     assert single["track_length_head_mm"] == pytest.approx(
-        2 * 0.5 * case.geometry.head_radius_m * 1e3, rel=0.05)
+        2 * 0.5 * case.geometry.head_radius_m * 1e3, rel=0.05, abs=0)
     assert both["track_length_head_mm"] == pytest.approx(single["track_length_head_mm"],
-                                                         rel=0.02)
+                                                         rel=0.02, abs=0)
 
 
 def test_checkpoint_round_trip_keeps_measured_cycles_and_schedule_state(tmp_path):
