@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-import scipy.fft as sfft
 
 #: relative change of the pressure field, Σ|Δp| / Σp, at which the iteration stops
 PRESSURE_TOLERANCE = 1e-6
@@ -89,6 +88,38 @@ def love_kernel(n: int, dx: float, dy: float | None = None, m: int | None = None
             + corner(x - hx, y - hy))
 
 
+#: at most this many kernel transforms are kept (one per grid the runs have used)
+KERNEL_CACHE_SIZE = 16
+_KERNELS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+#: a step whose contact-set changes touch at most ``count × n × m`` ≤ this many
+#: kernel entries updates the displacement directly instead of by FFT: on the 48 × 48
+#: grid one FFT convolution costs ~130 µs and the compiled direct sum ~1 ns per entry
+DIRECT_UPDATE_ENTRIES = 100_000
+
+
+def kernel_transforms(n: int, dx_m: float, estar_Pa: float, dy_m: float, m: int
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """The influence kernel ``love_kernel / (π E*)`` [m/Pa] of a grid and its rfft2, cached.
+
+    Keyed by everything the kernel depends on (cells, cell sides, E*), so an
+    entry can never be stale; the arrays are read-only.  A solver re-made for
+    a grid already used (the contact grid of every update, the rim band's
+    sizes) skips the kernel's logarithms and its FFT.
+    """
+    key = (int(n), int(m), float(dx_m), float(dy_m), float(estar_Pa))
+    hit = _KERNELS.get(key)
+    if hit is None:
+        kernel = love_kernel(n, dx_m, dy_m, m) / (math.pi * estar_Pa)
+        kf = np.fft.rfft2(kernel)
+        kernel.flags.writeable = False
+        kf.flags.writeable = False
+        if len(_KERNELS) >= KERNEL_CACHE_SIZE:
+            _KERNELS.pop(next(iter(_KERNELS)))
+        hit = _KERNELS[key] = (kernel, kf)
+    return hit
+
+
 class HalfSpaceSolver:
     """Force-controlled elastic half-space contact on a grid of rectangular cells.
 
@@ -114,30 +145,44 @@ class HalfSpaceSolver:
         self.dy = self.dx if dy_m is None else float(dy_m)
         self.m = self.n if m is None else int(m)
         self.cell_area = self.dx * self.dy
-        self._kf = sfft.rfft2(love_kernel(self.n, self.dx, self.dy, self.m)
-                              / (math.pi * self.estar))
-        self._pad = np.zeros((2 * self.n, 2 * self.m))
+        self._kernel, self._kf = kernel_transforms(self.n, self.dx, self.estar, self.dy,
+                                                   self.m)
+        #: FFT convolutions and direct displacement updates of the solves so far
+        self.convolutions = 0
+        self.direct_updates = 0
 
     def displacement(self, p: np.ndarray) -> np.ndarray:
-        """Surface displacement [m] of the composite half-space under cell pressures p [Pa]."""
+        """Surface displacement [m] of the composite half-space under cell pressures p [Pa].
+
+        The DC-FFT convolution on the (2n, 2m) grid, as 1-D transforms that let
+        the FFT pad p with zeros itself (half the rows of the forward transform
+        are zero and half the rows of the inverse are not needed).
+        """
         n, m = self.n, self.m
-        pad = self._pad
-        pad[:n, :m] = p
-        pad[n:, :] = 0.0
-        pad[:n, m:] = 0.0
-        pf = sfft.rfft2(pad)
-        pf *= self._kf
-        return sfft.irfft2(pf, s=pad.shape, overwrite_x=True)[:n, :m]
+        self.convolutions += 1
+        a = np.fft.rfft(p, n=2 * m, axis=1)
+        b = np.fft.fft(a, n=2 * n, axis=0)
+        b *= self._kf
+        c = np.fft.ifft(b, axis=0)[:n]
+        return np.ascontiguousarray(np.fft.irfft(c, n=2 * m, axis=1)[:, :m])
 
     def solve(self, gap_m: np.ndarray, force_N: float, warm: np.ndarray | None = None,
-              tol: float = PRESSURE_TOLERANCE, max_iter: int = MAX_ITERATIONS
-              ) -> ContactSolution:
+              tol: float = PRESSURE_TOLERANCE, max_iter: int = MAX_ITERATIONS,
+              direct: bool = True) -> ContactSolution:
         """Pressure carrying ``force_N`` on the rigid gap ``gap_m`` (n, m) [m].
 
         ``warm``: a previous pressure field (any scale) to start from; otherwise
         a uniform pressure on the cells within the smallest 10 % of the gap.
         Polonsky & Keer (Wear 231:206, 1999), with the load enforced by
         rescaling after every step.
+
+        The displacement of the new pressure is not convolved afresh at every
+        step: the step is ``p' = s (p − τ t + c)`` with ``K t`` already at hand
+        and ``c`` the few cells that left or entered the contact, so
+        ``K p' = s (K p − τ K t + K c)`` with ``K c`` summed directly (when ``c`` is
+        small, see :data:`DIRECT_UPDATE_ENTRIES`): one FFT convolution per
+        iteration instead of two, the same iterates to round-off.  ``direct``
+        False convolves every step (the reference the tests compare with).
         """
         g0 = np.asarray(gap_m, dtype=float)
         area = self.cell_area
@@ -151,16 +196,26 @@ class HalfSpaceSolver:
         t = np.zeros_like(p)
         gap = np.empty_like(p)
         old = np.empty_like(p)
+        cells = np.empty((p.size, 2), dtype=np.int64)
+        corr = np.empty(p.size)
+        limit = DIRECT_UPDATE_ENTRIES // p.size if direct else -1
         state = np.array([1.0, 0.0])        # |g|² of the previous step, conjugacy switch
         approach = 0.0
         it = 0
+        w = self.displacement(p)
         while it < max_iter:
             it += 1
-            approach = _residual(g0, self.displacement(p), p, gap, t, state)
+            approach = _residual(g0, w, p, gap, t, state)
             r = self.displacement(t)
-            change = _step(p, t, r, gap, state, force_N / area, old)
+            change, tau, scale, count = _step(p, t, r, gap, state, force_N / area, old,
+                                              cells, corr)
             if change < tol:
                 break
+            if 0 <= count <= limit:
+                _update_displacement(w, r, tau, scale, self._kernel, cells, corr, count)
+                self.direct_updates += 1
+            else:
+                w = self.displacement(p)
         return ContactSolution(p, approach, it, float(np.count_nonzero(p) * area))
 
 
@@ -195,12 +250,14 @@ def _residual(g0, w, p, gap, t, state):
 
 
 @numba.njit(cache=True)
-def _step(p, t, r, gap, state, load, old):
-    """One constrained step along t (``r = K t``); returns Σ|Δp|/Σp.
+def _step(p, t, r, gap, state, load, old, cells, corr):
+    """One constrained step along t (``r = K t``); returns (Σ|Δp|/Σp, τ, scale, count).
 
     Cells leaving p ≥ 0 are set to zero; cells outside the contact that overlap
     enter it (and reset the conjugacy); the total is rescaled to ``load`` = F/A.
-    ``old`` is a work array.
+    ``old`` is a work array.  The new field is ``scale (p − τ t + c)``: the
+    ``count`` cells of ``c`` (the clipped and the entering ones) go to ``cells``
+    (index pairs) and ``corr`` (their c).
     """
     n0, n1 = p.shape
     r_sum = 0.0
@@ -221,16 +278,26 @@ def _step(p, t, r, gap, state, load, old):
     tau = num / den if den != 0.0 else 0.0
     entered = False
     total = 0.0
+    k = 0
     for i in range(n0):
         for j in range(n1):
             o = p[i, j]
             old[i, j] = o
             if o > 0.0:
                 new = o - tau * t[i, j]
-                p[i, j] = new if new > 0.0 else 0.0
+                if new > 0.0:
+                    p[i, j] = new
+                else:
+                    p[i, j] = 0.0
+                    cells[k, 0], cells[k, 1] = i, j
+                    corr[k] = -new
+                    k += 1
             elif gap[i, j] < 0.0:
                 p[i, j] = -tau * gap[i, j]
                 entered = True
+                cells[k, 0], cells[k, 1] = i, j
+                corr[k] = p[i, j]
+                k += 1
             total += p[i, j]
     state[1] = 0.0 if entered else 1.0
     scale = load / total if total > 0.0 else 0.0
@@ -239,7 +306,37 @@ def _step(p, t, r, gap, state, load, old):
         for j in range(n1):
             p[i, j] *= scale
             change += abs(p[i, j] - old[i, j])
-    return change / load
+    return change / load, tau, scale, k
+
+
+@numba.njit(cache=True)
+def _update_displacement(w, r, tau, scale, kernel, cells, corr, count):
+    """``w ← scale (w − τ r + K c)`` in place, ``K c`` summed over the ``count`` cells of c.
+
+    ``kernel`` is the (2n, 2m) influence array in DC-FFT layout: the offset
+    ``(i − i₀, j − j₀)`` sits at index ``(i − i₀) mod 2n, (j − j₀) mod 2m``.
+    """
+    n0, n1 = w.shape
+    k0, k1 = kernel.shape
+    for i in range(n0):
+        for j in range(n1):
+            w[i, j] -= tau * r[i, j]
+    for c in range(count):
+        i0 = cells[c, 0]
+        j0 = cells[c, 1]
+        v = corr[c]
+        for i in range(n0):
+            di = i - i0
+            if di < 0:
+                di += k0
+            for j in range(n1):
+                dj = j - j0
+                if dj < 0:
+                    dj += k1
+                w[i, j] += v * kernel[di, dj]
+    for i in range(n0):
+        for j in range(n1):
+            w[i, j] *= scale
 
 
 def foundation_pressure(gap_m: np.ndarray, force_N: float, modulus_Pa_per_m: float,
