@@ -259,7 +259,21 @@ def _add_gait(sub) -> None:
     show.set_defaults(func=gait_show)
 
 
-def build_parser() -> argparse.ArgumentParser:
+#: the modules that add their own sub-commands (``register(sub)``), and those commands'
+#: names: the parser of one command is built without importing the others' modules
+#: (tests/test_cli_run.py checks the names against the full parser)
+REGISTERED_COMMANDS = {"hipdyn.viz.cli": ("view",), "hipdyn.report_cli": ("compare", "sweep")}
+_BUILT_IN = {"run": _add_run, "gait": _add_gait}
+
+
+def build_parser(command: str | None = "all") -> argparse.ArgumentParser:
+    """The ``hipdyn`` parser; ``command`` names the one sub-command to build.
+
+    Building a sub-command imports what its options need (the gait readers and
+    the case defaults for ``run``, the viewer for ``view``), seconds of start-up:
+    ``"all"`` builds every one (the top-level ``--help`` lists them), a command's
+    name only that one, None none (``--version``).
+    """
     from hipdyn import __version__
 
     parser = _Parser(prog="hipdyn", top=True,
@@ -268,9 +282,12 @@ def build_parser() -> argparse.ArgumentParser:
                         help="log progress details; show the traceback of an internal error")
     parser.add_argument("--version", action="version", version=f"hipdyn {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    _add_run(sub)
-    _add_gait(sub)
-    for module in ("hipdyn.viz.cli", "hipdyn.report_cli"):
+    for name, add in _BUILT_IN.items():
+        if command in ("all", name):
+            add(sub)
+    for module, names in REGISTERED_COMMANDS.items():
+        if command != "all" and command not in names:
+            continue
         try:
             mod = __import__(module, fromlist=["register"])
         except ModuleNotFoundError as exc:
@@ -281,9 +298,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _command_of(argv: list[str]) -> str | None:
+    """The sub-command ``argv`` names (see :func:`build_parser`'s ``command``).
+
+    The top-level options take no values, so the first word not starting with
+    ``-`` is the command; an unknown word, ``--help`` or no command at all builds
+    every sub-command (argparse lists them); ``--version`` alone builds none.
+    """
+    known = set(_BUILT_IN).union(*REGISTERED_COMMANDS.values())
+    for word in argv:
+        if word == "--":
+            break
+        if not word.startswith("-"):
+            return word if word in known else "all"
+        if word in ("-h", "--help"):
+            return "all"
+    return None if "--version" in argv else "all"
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``hipdyn`` console script."""
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_command_of(argv))
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="hipdyn: %(message)s")

@@ -1,0 +1,168 @@
+"""Benchmark: where the CPU of the default ``hipdyn run`` goes, part by part (issue 24).
+
+Runs ``hipdyn run`` (default case unless ``--args`` says otherwise) of the
+hipdyn tree ``--tree`` in a child process under :mod:`cProfile` with a CPU
+clock (:func:`time.process_time`: user + sys of the process, so another
+engineer's job on the shared cores does not inflate it), and prints the CPU of
+each part of the run:
+
+* the whole run (``main()``), and its wall time;
+* start-up: importing ``hipdyn.cli``, building the argument parser;
+* the worn-gap pressure of the measured cycles (``SolvedWear.cycle``) and, inside
+  it and the tables, the half-space solves (``HalfSpaceSolver.solve``, count)
+  and the FFT displacement evaluations (count);
+* the calibrated force tables (``build_table``, count);
+* the dynamics (``integrate_head``, calls);
+* the run's end (``_finish``: impingement, film, files);
+
+then the CPU and wall of ``hipdyn --version`` and ``hipdyn run --help`` in
+fresh processes.  The tree is passed explicitly so that the untouched original
+and a working tree are measured the same way, one after the other, in one
+sitting (``--tree /tmp/base`` then ``--tree .``).  Measure warm: the first run
+in a fresh tree compiles the kernels (its CPU is mostly numba's).
+
+Run:  python benchmarks/bench_run_profile.py --tree . [--out DIR] [--args "run ..."]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import shlex
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+#: (label, module, attribute path): the parts of the run, CPU of each (a part called
+#: inside another is also listed under it, e.g. the solves inside the tables)
+PARTS = (
+    ("worn-gap pressure of the measured cycles", "hipdyn.wear.solved", "SolvedWear.cycle"),
+    ("calibrated force tables", "hipdyn.wear.running_in", "SolvedWearRun.contact_table"),
+    ("half-space solves", "hipdyn.contact.halfspace", "HalfSpaceSolver.solve"),
+    ("FFT displacement evaluations", "hipdyn.contact.halfspace",
+     "HalfSpaceSolver.displacement"),
+    ("dynamics (integrate_head)", "hipdyn.dynamics.stepper", "integrate_head"),
+    ("run's end (_finish)", "hipdyn.runner", "CaseRunner._finish"),
+    ("building the argument parser", "hipdyn.cli", "build_parser"),
+)
+
+# The child wraps each part's function in a CPU timer (process_time: user + sys) and
+# rebinds every module global that held the original, so ``from x import f`` callers are
+# timed too.  A timer costs ~1 µs a call: unlike cProfile it leaves the run's CPU as it is.
+_CHILD = r"""
+import importlib, json, sys, time
+from collections import defaultdict
+t0 = time.process_time(); w0 = time.perf_counter()
+from hipdyn.cli import main
+t_import = time.process_time() - t0
+PARTS = PARTS_LIST
+stack, cpu, calls = [], defaultdict(float), defaultdict(int)
+def wrap(label, fn):
+    def timed(*a, **k):
+        where = stack[-1] if stack else None
+        stack.append(label)
+        c = time.process_time()
+        try:
+            return fn(*a, **k)
+        finally:
+            dt = time.process_time() - c
+            stack.pop()
+            if label not in stack:           # recursion: the outermost call only
+                cpu[label] += dt
+                calls[label] += 1
+                if where is not None:
+                    cpu[label + " | in " + where] += dt
+                    calls[label + " | in " + where] += 1
+    return timed
+for label, mod, attr in PARTS:
+    try:
+        m = importlib.import_module(mod)
+    except ImportError:
+        continue
+    owner_name, _, name = attr.rpartition(".")
+    owner = getattr(m, owner_name, None) if owner_name else m
+    if owner is None or not hasattr(owner, name):
+        continue
+    orig = getattr(owner, name)
+    new = wrap(label, orig)
+    setattr(owner, name, new)
+    if not owner_name:
+        for other in list(sys.modules.values()):
+            if getattr(other, "__name__", "").startswith("hipdyn") and \
+                    getattr(other, name, None) is orig:
+                setattr(other, name, new)
+rc = main(ARGS)
+cpu_all, wall = time.process_time() - t0, time.perf_counter() - w0
+json.dump({"rc": rc, "cpu": cpu_all, "wall": wall, "import": t_import,
+           "parts": {k: [cpu[k], calls[k]] for k in cpu}}, open(OUT, "w"))
+"""
+
+
+def _child_cpu(cmd: list[str], env: dict, cwd: str) -> tuple[float, float]:
+    """CPU (user+sys of the child) and wall [s] of one command."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    w0 = time.perf_counter()
+    subprocess.run(cmd, env=env, cwd=cwd, check=True, stdout=subprocess.DEVNULL)
+    wall = time.perf_counter() - w0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime), wall
+
+
+def profile_run(tree: Path, args: list[str]) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "prof.json"
+        code = (_CHILD.replace("PARTS_LIST", repr(PARTS)).replace("ARGS", repr(args))
+                .replace("OUT", repr(str(out))))
+        cpu, wall = _child_cpu([sys.executable, "-c", code], env, str(tree))
+        data = json.loads(out.read_text())
+    data["child_cpu"] = cpu
+    data["child_wall"] = wall
+    return data
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tree", default=".", help="hipdyn source tree to measure")
+    ap.add_argument("--out", default=None, help="result directory of the run (default: temp)")
+    ap.add_argument("--args", default="run", help="hipdyn arguments (default: 'run')")
+    ap.add_argument("--no-startup", action="store_true", help="skip --version/--help timing")
+    opts = ap.parse_args()
+    tree = Path(opts.tree).resolve()
+    with tempfile.TemporaryDirectory() as tmp:
+        out = opts.out or str(Path(tmp) / "run")
+        args = shlex.split(opts.args)
+        if args and args[0] == "run":
+            args += ["--out", out, "--force", "--quiet"]
+        data = profile_run(tree, args)
+        summary = Path(out) / "summary.json"
+        wear = json.loads(summary.read_text()) if summary.is_file() else {}
+    print(f"tree {tree}")
+    print(f"{'part':<44} {'CPU s':>8} {'calls':>8}")
+    print(f"{'whole process (user+sys)':<44} {data['child_cpu']:8.2f}   wall {data['child_wall']:.2f} s")
+    print(f"{'main()':<44} {data['cpu']:8.2f}   wall {data['wall']:.2f} s")
+    print(f"{'importing hipdyn.cli':<44} {data['import']:8.2f}")
+    for key in sorted(data["parts"], key=lambda k: -data["parts"][k][0]):
+        ct, nc = data["parts"][key]
+        print(f"{key:<44} {ct:8.2f} {nc:8d}")
+    for key in ("linear_wear_cup_um_per_Mc", "linear_wear_head_um_per_Mc",
+                "volumetric_wear_total_mm3_per_Mc", "rhs_evaluations"):
+        if key in wear:
+            print(f"{key:<44} {wear[key]:.6g}")
+    if not opts.no_startup:
+        env = dict(os.environ, PYTHONPATH=str(tree))
+        for extra in (["--version"], ["run", "--help"]):
+            code = "import sys; from hipdyn.cli import main; sys.exit(main())"
+            best = min(_child_cpu([sys.executable, "-c", code, *extra], env, str(tree))
+                       for _ in range(3))
+            print(f"{'hipdyn ' + ' '.join(extra) + ' (best of 3)':<44} {best[0]:8.2f}   "
+                  f"wall {best[1]:.2f} s")
+    return int(data["rc"] or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,68 @@
+"""The fast paths of issue 24 against their references.
+
+* the half-space solver's direct displacement updates (one FFT per iteration)
+  against the solve that convolves at every step;
+* the lazily built command line: the sub-commands it builds without importing
+  their modules are the ones the full parser has.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hipdyn.contact.halfspace import HalfSpaceSolver
+
+ESTAR = 200e9
+
+
+def _dimpled_gap(n: int, dx: float) -> np.ndarray:
+    """A conformal gap with an off-centre worn dimple (the contact set changes a lot)."""
+    x = (np.arange(n) + 0.5 - n / 2) * dx
+    xx, yy = np.meshgrid(x, x, indexing="ij")
+    r = 0.014
+    gap = (xx**2 + yy**2) / (2 * r) * 0.2
+    gap -= 2e-6 * np.exp(-((xx - 0.8e-3) ** 2 + (yy + 0.5e-3) ** 2) / (2 * (0.7e-3) ** 2))
+    return gap - gap.min()
+
+
+@pytest.mark.parametrize("warm", [False, True])
+def test_direct_update_equals_full_convolution(warm):
+    n, dx = 40, 0.12e-3
+    solver = HalfSpaceSolver(n, dx, ESTAR)
+    gap = _dimpled_gap(n, dx)
+    start = None
+    if warm:
+        # a warm start from another load and a shifted field: many cells leave and enter
+        start = np.roll(solver.solve(gap, 900.0, tol=1e-8).pressure_Pa, 3, axis=0)
+    fast = solver.solve(gap, 2500.0, warm=start, tol=1e-9)
+    assert solver.direct_updates > 0
+    ref = HalfSpaceSolver(n, dx, ESTAR).solve(gap, 2500.0, warm=start, tol=1e-9, direct=False)
+    # the same iterates: the fields agree to round-off, not just to the tolerance
+    assert fast.iterations == ref.iterations
+    np.testing.assert_allclose(fast.pressure_Pa, ref.pressure_Pa, rtol=0,
+                               atol=1e-9 * ref.pressure_Pa.max())
+    assert fast.approach_m == pytest.approx(ref.approach_m, rel=1e-10)
+    # and the displacement the fast path carried equals a fresh convolution of its field
+    w = solver.displacement(fast.pressure_Pa)
+    gap_def = gap + w - fast.approach_m
+    on = fast.pressure_Pa > 0
+    assert np.abs(gap_def[on]).max() < 1e-3 * np.abs(w).max()
+    assert gap_def[~on].min() > -1e-3 * np.abs(w).max()
+
+
+def test_lazy_parser_knows_every_command():
+    from hipdyn.cli import _BUILT_IN, REGISTERED_COMMANDS, _command_of, build_parser
+
+    full = build_parser()
+    sub = next(a for a in full._actions if a.dest == "command")
+    names = set(_BUILT_IN).union(*REGISTERED_COMMANDS.values())
+    assert set(sub.choices) <= names
+    assert _command_of(["--version"]) is None
+    assert _command_of(["--verbose", "run", "--help"]) == "run"
+    assert _command_of(["rnu"]) == "all"
+    for name in sub.choices:
+        one = build_parser(name)
+        choices = next(a for a in one._actions if a.dest == "command").choices
+        # the command, and only what its own module registers beside it
+        assert name in choices and len(choices) <= 2
