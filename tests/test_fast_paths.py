@@ -35,9 +35,10 @@ def test_direct_update_equals_full_convolution(warm):
     if warm:
         # a warm start from another load and a shifted field: many cells leave and enter
         start = np.roll(solver.solve(gap, 900.0, tol=1e-8).pressure_Pa, 3, axis=0)
-    fast = solver.solve(gap, 2500.0, warm=start, tol=1e-9)
+    fast = solver.solve(gap, 2500.0, warm=start, tol=1e-9, box=False)
     assert solver.direct_updates > 0
-    ref = HalfSpaceSolver(n, dx, ESTAR).solve(gap, 2500.0, warm=start, tol=1e-9, direct=False)
+    ref = HalfSpaceSolver(n, dx, ESTAR).solve(gap, 2500.0, warm=start, tol=1e-9, direct=False,
+                                              box=False)
     # the same iterates: the fields agree to round-off, not just to the tolerance
     assert fast.iterations == ref.iterations
     np.testing.assert_allclose(fast.pressure_Pa, ref.pressure_Pa, rtol=0,
@@ -49,6 +50,28 @@ def test_direct_update_equals_full_convolution(warm):
     on = fast.pressure_Pa > 0
     assert np.abs(gap_def[on]).max() < 1e-3 * np.abs(w).max()
     assert gap_def[~on].min() > -1e-3 * np.abs(w).max()
+
+
+@pytest.mark.parametrize("force", [300.0, 2500.0, 6000.0])
+def test_box_solve_equals_whole_grid(force):
+    """The solve on a box around the contact (guessed from the last solve) is the whole
+    grid's, also when the guess misses the contact and the box must grow."""
+    n, dx = 40, 0.12e-3
+    gap = _dimpled_gap(n, dx)
+    solver = HalfSpaceSolver(n, dx, ESTAR)
+    solver.solve(gap, 200.0, tol=1e-9)                  # sets the box guess
+    fast = solver.solve(gap, force, tol=1e-9)
+    # a guess far too small: a box of a few cells that has to grow
+    solver._last = (1e-3 * fast.approach_m, force)
+    grown = solver.solve(gap, force, tol=1e-9)
+    assert solver.box_misses > 0
+    ref = HalfSpaceSolver(n, dx, ESTAR).solve(gap, force, tol=1e-9, box=False)
+    # the same problem solved to 1e-9: the fields agree to a few times the tolerance
+    assert np.abs(fast.pressure_Pa - ref.pressure_Pa).sum() < 1e-7 * ref.pressure_Pa.sum()
+    assert fast.approach_m == pytest.approx(ref.approach_m, rel=1e-7)
+    assert np.array_equal(fast.pressure_Pa > 0, ref.pressure_Pa > 0)
+    assert np.abs(grown.pressure_Pa - ref.pressure_Pa).sum() < 1e-7 * ref.pressure_Pa.sum()
+    assert grown.approach_m == pytest.approx(ref.approach_m, rel=1e-7)
 
 
 def test_lazy_parser_knows_every_command():

@@ -89,7 +89,7 @@ def love_kernel(n: int, dx: float, dy: float | None = None, m: int | None = None
 
 
 #: at most this many kernel transforms are kept (one per grid the runs have used)
-KERNEL_CACHE_SIZE = 16
+KERNEL_CACHE_SIZE = 64
 _KERNELS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
 
 #: a step whose contact-set changes touch at most ``count × n × m`` ≤ this many
@@ -147,28 +147,20 @@ class HalfSpaceSolver:
         self.cell_area = self.dx * self.dy
         self._kernel, self._kf = kernel_transforms(self.n, self.dx, self.estar, self.dy,
                                                    self.m)
-        #: FFT convolutions and direct displacement updates of the solves so far
+        #: FFT convolutions, direct displacement updates and grown boxes of the solves so far
         self.convolutions = 0
         self.direct_updates = 0
+        self.box_misses = 0
+        self._last = None        # (approach, force) of the last solve: the next box's guess
 
     def displacement(self, p: np.ndarray) -> np.ndarray:
-        """Surface displacement [m] of the composite half-space under cell pressures p [Pa].
-
-        The DC-FFT convolution on the (2n, 2m) grid, as 1-D transforms that let
-        the FFT pad p with zeros itself (half the rows of the forward transform
-        are zero and half the rows of the inverse are not needed).
-        """
-        n, m = self.n, self.m
+        """Surface displacement [m] of the composite half-space under cell pressures p [Pa]."""
         self.convolutions += 1
-        a = np.fft.rfft(p, n=2 * m, axis=1)
-        b = np.fft.fft(a, n=2 * n, axis=0)
-        b *= self._kf
-        c = np.fft.ifft(b, axis=0)[:n]
-        return np.ascontiguousarray(np.fft.irfft(c, n=2 * m, axis=1)[:, :m])
+        return _convolve(p, self._kf)
 
     def solve(self, gap_m: np.ndarray, force_N: float, warm: np.ndarray | None = None,
               tol: float = PRESSURE_TOLERANCE, max_iter: int = MAX_ITERATIONS,
-              direct: bool = True) -> ContactSolution:
+              direct: bool = True, box: bool = True) -> ContactSolution:
         """Pressure carrying ``force_N`` on the rigid gap ``gap_m`` (n, m) [m].
 
         ``warm``: a previous pressure field (any scale) to start from; otherwise
@@ -176,13 +168,25 @@ class HalfSpaceSolver:
         Polonsky & Keer (Wear 231:206, 1999), with the load enforced by
         rescaling after every step.
 
-        The displacement of the new pressure is not convolved afresh at every
-        step: the step is ``p' = s (p − τ t + c)`` with ``K t`` already at hand
-        and ``c`` the few cells that left or entered the contact, so
-        ``K p' = s (K p − τ K t + K c)`` with ``K c`` summed directly (when ``c`` is
-        small, see :data:`DIRECT_UPDATE_ENTRIES`): one FFT convolution per
-        iteration instead of two, the same iterates to round-off.  ``direct``
-        False convolves every step (the reference the tests compare with).
+        Two shortcuts give the same solution (``direct`` and ``box`` False: the
+        reference the tests compare with):
+
+        * the displacement of the new pressure is not convolved afresh at every
+          step: the step is ``p' = s (p − τ t + c)`` with ``K t`` already at hand
+          and ``c`` the few cells that left or entered the contact, so
+          ``K p' = s (K p − τ K t + K c)`` with ``K c`` summed directly (when ``c``
+          is small, see :data:`DIRECT_UPDATE_ENTRIES`): one FFT convolution per
+          iteration instead of two, the same iterates to round-off;
+        * the iteration runs on a box of the grid around the contact, not the whole
+          grid.  In contact ``g = δ − w`` with ``w > 0``: the loaded cells lie where
+          ``g < δ``, and well inside that.  The box holds the cells with
+          ``g ≤ BOX_APPROACH_FRACTION × δ``, δ guessed from the last solve's
+          approach scaled as Hertz's, ``δ ∝ F^(2/3)``.  Its solution is the whole
+          grid's when the deformed gap ``g + w − δ`` is ≥ 0 on every cell outside
+          (one full-grid convolution checks it); where it is not, the box grows to
+          take those cells in and the iteration goes on from where it is.  On the
+          worn founding case the box is about half the grid (the contact a quarter):
+          −18 % CPU on a cycle's solves, −15 % on a table's.
         """
         g0 = np.asarray(gap_m, dtype=float)
         area = self.cell_area
@@ -191,6 +195,43 @@ class HalfSpaceSolver:
         if warm is not None and warm.shape == g0.shape and warm.sum() > 0:
             p = np.maximum(warm, 0.0)
         else:
+            p = None
+        guess = None
+        if box and self._last is not None:
+            guess = (self._last[0] * (force_N / self._last[1]) ** (2.0 / 3.0)
+                     * BOX_APPROACH_FRACTION)
+        lo = (0, 0, self.n, self.m) if guess is None else _box(g0 <= guess, None, self.n, self.m)
+        it = 0
+        while True:
+            i0, j0, i1, j1 = lo
+            sub_p = None if p is None else np.ascontiguousarray(p[i0:i1, j0:j1])
+            if sub_p is not None and not sub_p.any():
+                sub_p = None
+            sol = self._iterate(np.ascontiguousarray(g0[i0:i1, j0:j1]), force_N, sub_p, tol,
+                                max_iter - it, direct)
+            it += sol.iterations
+            p = np.zeros_like(g0)
+            p[i0:i1, j0:j1] = sol.pressure_Pa
+            if lo == (0, 0, self.n, self.m) or it >= max_iter:
+                break
+            # the deformed gap outside the box, on the whole grid: where it is negative
+            # the contact reaches beyond the box
+            reach = g0 + self.displacement(p) < sol.approach_m
+            reach[i0:i1, j0:j1] = False
+            if not reach.any():
+                break
+            self.box_misses += 1
+            lo = _box(reach, lo, self.n, self.m)
+        self._last = (sol.approach_m, force_N)
+        return ContactSolution(p, sol.approach_m, it, float(np.count_nonzero(p) * area))
+
+    def _iterate(self, g0: np.ndarray, force_N: float, p: np.ndarray | None, tol: float,
+                 max_iter: int, direct: bool) -> ContactSolution:
+        """Polonsky & Keer on the grid of ``g0`` (the whole grid or a box of it)."""
+        area = self.cell_area
+        n, m = g0.shape
+        kernel, kf = kernel_transforms(n, self.dx, self.estar, self.dy, m)
+        if p is None:
             p = (g0 <= g0.min() + 0.1 * (np.ptp(g0) + 1e-30)).astype(float)
         p *= force_N / (area * p.sum())
         t = np.zeros_like(p)
@@ -202,21 +243,65 @@ class HalfSpaceSolver:
         state = np.array([1.0, 0.0])        # |g|² of the previous step, conjugacy switch
         approach = 0.0
         it = 0
-        w = self.displacement(p)
+        w = _convolve(p, kf)
+        self.convolutions += 1
         while it < max_iter:
             it += 1
             approach = _residual(g0, w, p, gap, t, state)
-            r = self.displacement(t)
+            r = _convolve(t, kf)
+            self.convolutions += 1
             change, tau, scale, count = _step(p, t, r, gap, state, force_N / area, old,
                                               cells, corr)
             if change < tol:
                 break
             if 0 <= count <= limit:
-                _update_displacement(w, r, tau, scale, self._kernel, cells, corr, count)
+                _update_displacement(w, r, tau, scale, kernel, cells, corr, count)
                 self.direct_updates += 1
             else:
-                w = self.displacement(p)
-        return ContactSolution(p, approach, it, float(np.count_nonzero(p) * area))
+                w = _convolve(p, kf)
+                self.convolutions += 1
+        return ContactSolution(p, approach, it, 0.0)
+
+
+def _convolve(p: np.ndarray, kf: np.ndarray) -> np.ndarray:
+    """``K * p`` on the (n, m) grid of p, ``kf`` the rfft2 of K in DC-FFT layout (2n, 2m).
+
+    As 1-D transforms that let the FFT pad p with zeros itself (half the rows of
+    the forward transform are zero and half the rows of the inverse are not needed).
+    """
+    n, m = p.shape
+    a = np.fft.rfft(p, n=2 * m, axis=1)
+    b = np.fft.fft(a, n=2 * n, axis=0)
+    b *= kf
+    c = np.fft.ifft(b, axis=0)[:n]
+    return np.ascontiguousarray(np.fft.irfft(c, n=2 * m, axis=1)[:, :m])
+
+
+#: the box holds the cells whose gap is below this fraction of the guessed approach
+#: (HalfSpaceSolver.solve; Hertz's contact edge sits at 0.5).  0.7 on the worn founding
+#: cycle: 9 of 125 boxes grew once; 0.5: 45 grew, more iterations; 0.9: larger boxes
+BOX_APPROACH_FRACTION = 0.7
+#: box sides are rounded up to a multiple of this many cells (fewer kernel sizes to cache)
+BOX_STEP = 4
+
+
+def _box(mask: np.ndarray, old, n: int, m: int) -> tuple[int, int, int, int]:
+    """Index box ``(i0, j0, i1, j1)`` holding the cells of ``mask`` (and the box ``old``),
+    one cell of margin, sides rounded up to :data:`BOX_STEP` within the (n, m) grid."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
+        return (0, 0, n, m)
+    i0, i1, j0, j1 = rows[0] - 1, rows[-1] + 2, cols[0] - 1, cols[-1] + 2
+    if old is not None:
+        i0, j0, i1, j1 = min(i0, old[0]), min(j0, old[1]), max(i1, old[2]), max(j1, old[3])
+    out = []
+    for a, b, size in ((i0, i1, n), (j0, j1, m)):
+        a, b = max(int(a), 0), min(int(b), size)
+        want = min(-(-(b - a) // BOX_STEP) * BOX_STEP, size)
+        a = max(min(a, size - want), 0)
+        out.append((a, a + want))
+    return (out[0][0], out[1][0], out[0][1], out[1][1])
 
 
 @numba.njit(cache=True)
