@@ -1,10 +1,12 @@
 """Benchmark: where the CPU of the default ``hipdyn run`` goes, part by part (issue 24).
 
 Runs ``hipdyn run`` (default case unless ``--args`` says otherwise) of the
-hipdyn tree ``--tree`` in a child process under :mod:`cProfile` with a CPU
-clock (:func:`time.process_time`: user + sys of the process, so another
-engineer's job on the shared cores does not inflate it), and prints the CPU of
-each part of the run:
+hipdyn tree ``--tree`` in a child process, each part's function wrapped in a
+CPU timer (:func:`time.process_time`: user + sys of the process, so a job of
+someone else on shared cores inflates it less than the wall time), and prints
+the CPU of each part of the run (the modules holding the parts are imported
+before ``main()``, so their import counts in the whole process, not in the
+argument parser):
 
 * the whole run (``main()``), and its wall time;
 * start-up: importing ``hipdyn.cli``, building the argument parser;
@@ -143,7 +145,8 @@ def main() -> int:
         wear = json.loads(summary.read_text()) if summary.is_file() else {}
     print(f"tree {tree}")
     print(f"{'part':<44} {'CPU s':>8} {'calls':>8}")
-    print(f"{'whole process (user+sys)':<44} {data['child_cpu']:8.2f}   wall {data['child_wall']:.2f} s")
+    print(f"{'whole process (user+sys)':<44} {data['child_cpu']:8.2f}   "
+          f"wall {data['child_wall']:.2f} s")
     print(f"{'main()':<44} {data['cpu']:8.2f}   wall {data['wall']:.2f} s")
     print(f"{'importing hipdyn.cli':<44} {data['import']:8.2f}")
     for key in sorted(data["parts"], key=lambda k: -data["parts"][k][0]):

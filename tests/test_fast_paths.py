@@ -59,13 +59,13 @@ def test_box_solve_equals_whole_grid(force):
     n, dx = 40, 0.12e-3
     gap = _dimpled_gap(n, dx)
     solver = HalfSpaceSolver(n, dx, ESTAR)
-    solver.solve(gap, 200.0, tol=1e-9)                  # sets the box guess
-    fast = solver.solve(gap, force, tol=1e-9)
+    start = solver.solve(gap, 200.0, tol=1e-9).pressure_Pa       # sets the box guess
+    fast = solver.solve(gap, force, warm=start, tol=1e-9)
     # a guess far too small: a box of a few cells that has to grow
     solver._last = (1e-3 * fast.approach_m, force)
-    grown = solver.solve(gap, force, tol=1e-9)
+    grown = solver.solve(gap, force, warm=start, tol=1e-9)
     assert solver.box_misses > 0
-    ref = HalfSpaceSolver(n, dx, ESTAR).solve(gap, force, tol=1e-9, box=False)
+    ref = HalfSpaceSolver(n, dx, ESTAR).solve(gap, force, warm=start, tol=1e-9, box=False)
     # the same problem solved to 1e-9: the fields agree to a few times the tolerance
     assert np.abs(fast.pressure_Pa - ref.pressure_Pa).sum() < 1e-7 * ref.pressure_Pa.sum()
     assert fast.approach_m == pytest.approx(ref.approach_m, rel=1e-7)

@@ -181,7 +181,8 @@ class HalfSpaceSolver:
           grid.  In contact ``g = δ − w`` with ``w > 0``: the loaded cells lie where
           ``g < δ``, and well inside that.  The box holds the cells with
           ``g ≤ BOX_APPROACH_FRACTION × δ``, δ guessed from the last solve's
-          approach scaled as Hertz's, ``δ ∝ F^(2/3)``.  Its solution is the whole
+          approach scaled as Hertz's, ``δ ∝ F^(2/3)`` (a cold solve, without ``warm``,
+          starts on the whole grid).  Its solution is the whole
           grid's when the deformed gap ``g + w − δ`` is ≥ 0 on every cell outside
           (one full-grid convolution checks it); where it is not, the box grows to
           take those cells in and the iteration goes on from where it is.  On the
@@ -197,7 +198,9 @@ class HalfSpaceSolver:
         else:
             p = None
         guess = None
-        if box and self._last is not None:
+        # only a warm solve reads the last solve's approach: a cold one depends on its
+        # arguments alone (a resumed run repeats the uninterrupted one exactly)
+        if box and p is not None and self._last is not None:
             guess = (self._last[0] * (force_N / self._last[1]) ** (2.0 / 3.0)
                      * BOX_APPROACH_FRACTION)
         lo = (0, 0, self.n, self.m) if guess is None else _box(g0 <= guess, None, self.n, self.m)

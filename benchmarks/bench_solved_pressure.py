@@ -1,0 +1,109 @@
+"""Benchmark: the worn-gap pressure of one measured cycle and one force table (issue 24).
+
+The founding case on the ISO 14242-1 cycle: one warm-up and one measured
+cycle of the dynamics give the kinematics (cached in ``--kin``); the surfaces
+carry the depths of a result directory (``--worn DIR``: its ``wear_cup.npz``
+and ``wear_head.npz``; default unworn).  Then, each timed on the CPU clock
+(user + sys of this process):
+
+* ``SolvedWear.cycle`` at the run's settings (48 cells, every 8th loaded row),
+  its solves and iterations;
+* ``build_table`` as the runner builds it (25 rows, no gradient);
+* with ``--check``: the same cycle and table solved to a tolerance of 1e-7,
+  and the relative difference of the depth fields (largest depth, L1, volume)
+  and of the table's log-approach values.
+
+Run:  python benchmarks/bench_solved_pressure.py [--worn /tmp/runs/base_default] [--check]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hipdyn.contact.calibrated import build_table
+from hipdyn.gait import iso14242_1
+from hipdyn.params import Case
+from hipdyn.simulate import Simulation
+from hipdyn.wear.solved import CycleKinematics, SolvedWear
+from hipdyn.wear.surface import surfaces_for
+
+
+def kinematics(case, gait, path: Path) -> CycleKinematics:
+    """The measured cycle's kinematics (dynamics run once, rows cached in ``path``)."""
+    if path.is_file():
+        rows = np.load(path)["rows"]
+    else:
+        sim = Simulation(case, gait)
+        sim.run_cycle()
+        rows = sim.run_cycle().rows
+        np.savez(path, rows=rows)
+    return CycleKinematics.from_rows(rows, gait)
+
+
+def worn_surfaces(case, worn: str | None):
+    head, cup = surfaces_for(case)
+    if worn:
+        for surf in (head, cup):
+            d = np.load(Path(worn) / f"wear_{surf.name}.npz")
+            surf.depth_m = np.array(d["depth_m"], dtype=float)
+    return head, cup
+
+
+def timed(fn):
+    c0, w0 = time.process_time(), time.perf_counter()
+    out = fn()
+    return out, time.process_time() - c0, time.perf_counter() - w0
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--worn", default=None, help="result directory whose depths to load")
+    ap.add_argument("--kin", default="/tmp/hipdyn_bench_kin.npz", help="kinematics cache")
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--check", action="store_true", help="compare with cold tight solves")
+    opts = ap.parse_args()
+    case = Case()
+    gait = iso14242_1()
+    kin = kinematics(case, gait, Path(opts.kin))
+    head, cup = worn_surfaces(case, opts.worn)
+    w = case.wear
+
+    def fresh(**kw):
+        return SolvedWear(case, head, cup, cells=w.contact_grid_cells,
+                          solve_every=w.solve_every_rows, peak_force_N=gait.peak_force_N(), **kw)
+
+    solver = fresh()
+    solver.cycle(kin)                       # the grid grows to the contact, kernels load
+    for _ in range(opts.repeat):
+        solver._warm = solver._reach = None
+        cw, cpu, wall = timed(lambda: solver.cycle(kin))
+        s = cw.stats
+        print(f"cycle: {cpu:.3f} s CPU {wall:.3f} s wall, {s['solves']} solves, "
+              f"{s['mean_iterations']:.2f} iterations, half-width "
+              f"{solver.half_width * 1e3:.3f} mm")
+    for _ in range(opts.repeat):
+        table, cpu, wall = timed(lambda: build_table(solver, kin, rows=25, gradient=False))
+        print(f"table: {cpu:.3f} s CPU {wall:.3f} s wall")
+    if opts.check:
+        ref = fresh()
+        ref.half_width = solver.half_width
+        ref.tol = 1e-7
+        cr, cpu, _ = timed(lambda: ref.cycle(kin))
+        print(f"reference cycle (tolerance 1e-7): {cpu:.3f} s CPU")
+        for surf in (cup, head):
+            a, b = getattr(cw, f"{surf.name}_dh_m"), getattr(cr, f"{surf.name}_dh_m")
+            volume = (a @ surf.areas_m2) / (b @ surf.areas_m2) - 1
+            print(f"  {surf.name}: largest depth {a.max() / b.max() - 1:+.2e}, "
+                  f"L1 {np.abs(a - b).sum() / np.abs(b).sum():.2e}, volume {volume:+.2e}")
+        tr = build_table(ref, kin, rows=25, gradient=False)
+        diff = np.abs(tr.log_approach - table.log_approach).max()
+        print(f"  table: largest |Δ log δ| {diff:.2e}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
