@@ -36,6 +36,7 @@ import numba
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from hipdyn.cells import cap_candidates
 from hipdyn.contact.gap import ContactGrid, closing_rate, gap_minimum, gap_on_grid
 from hipdyn.contact.halfspace import FoundationSolver, HalfSpaceSolver
 from hipdyn.contact.rim import ON_EDGE, CupRim, rim_contact, round_off
@@ -370,33 +371,6 @@ class SolvedWear:
         self._reach = touch + sol.approach_m
         return grid, sol, self._reach * grid.normal
 
-    def _candidates(self, kin: CycleKinematics) -> dict:
-        """Nodes of each surface that any loaded row's contact grid can reach (once per cycle).
-
-        The grids grow only between cycles, so the reach of the current half-width
-        (plus a margin) bounds every row's.  Head nodes are tested in the femur
-        frame against ``Rᵀn`` of every row.
-        """
-        on = kin.force_N > MIN_FORCE_N
-        reach = min(1.6 * self.half_width / self.case.geometry.cup_radius_m, 0.5 * math.pi)
-        n_cup = kin.normal[on]
-        n_head = np.einsum("mji,mj->mi", kin.rotation[on], n_cup)
-        out = {}
-        for surf, dirs in ((self.cup, n_cup), (self.head, n_head)):
-            # thin the track: keep a direction once it is a quarter of the margin from the last
-            keep = [dirs[0]] if len(dirs) else []
-            cos_step = math.cos(0.25 * reach)
-            for u in dirs[1:]:
-                if u @ keep[-1] < cos_step:
-                    keep.append(u)
-            if not keep:
-                out[surf.name] = np.zeros(0, dtype=np.int64)
-                continue
-            cos_wide = math.cos(min(reach * 1.25, 0.5 * math.pi))
-            hit = (surf.directions @ np.array(keep).T).max(axis=1) > cos_wide
-            out[surf.name] = np.flatnonzero(hit).astype(np.int64)
-        return out
-
     def on_edge(self, centre_m) -> bool:
         """Whether a head centre e bears on the rim edge (outside the bearing arc's cone)."""
         e = np.asarray(centre_m, dtype=float)
@@ -497,7 +471,10 @@ class SolvedWear:
         i_peak = int(np.argmax(kin.force_N))
         e_peak = np.zeros(3)
         solves0, seconds0 = self.solves, self.solve_seconds
-        cand = self._candidates(kin)
+        # each row visits the nodes of the coarse cells that reach its cap (hipdyn.cells:
+        # cells of the node directions, built once per surface), ~4x fewer than the
+        # cycle's candidates; the cap test in _node_pressure keeps the same nodes
+        cells = {s.name: s.kernel_nodes(self.case.wear.cell_level) for s in (cup, head)}
         for j in range(m):
             f = float(kin.force_N[j])
             if f <= MIN_FORCE_N:
@@ -567,7 +544,11 @@ class SolvedWear:
                     (cup, eye, dh_cup, sl_cup, tn_cup, sv_cup, band_cup),
                     (head, rot, dh_head, sl_head, tn_head, sv_head, band_head)):
                 is_head = surf is head
-                cnt = _node_pressure(surf.directions, cand[surf.name], r, e, grid.normal,
+                nl = r.T @ grid.normal           # the cap's axis in the surface's frame
+                near = cells[surf.name].candidates[:cap_candidates(
+                    cells[surf.name], nl[0], nl[1], nl[2], cos_min,
+                    math.sqrt(1.0 - cos_min * cos_min))]
+                cnt = _node_pressure(surf.directions, near, r, e, grid.normal,
                                      grid.t1, grid.t2, p,
                                      grid.dx_m, half, g.cup_radius_m, g.head_radius_m,
                                      is_head, cos_min, idx, val, cosn)
