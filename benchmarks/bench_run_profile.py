@@ -47,7 +47,12 @@ PARTS = (
     ("half-space solves", "hipdyn.contact.halfspace", "HalfSpaceSolver.solve"),
     ("FFT displacement evaluations", "hipdyn.contact.halfspace",
      "HalfSpaceSolver.displacement"),
+    ("FFT convolutions", "hipdyn.contact.halfspace", "_convolve"),
     ("dynamics (integrate_head)", "hipdyn.dynamics.stepper", "integrate_head"),
+    ("dynamics set-up (Simulation, kernels from cache)", "hipdyn.simulate",
+     "Simulation.__init__"),
+    ("coal check of the worn cup", "hipdyn.runner", "CaseRunner._coal_check"),
+    ("wear-field files", "hipdyn.results", "write_wear_field"),
     ("run's end (_finish)", "hipdyn.runner", "CaseRunner._finish"),
     ("building the argument parser", "hipdyn.cli", "build_parser"),
 )
