@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numba
 import numpy as np
-import scipy.fft as sfft
 
 #: relative change of the pressure field, Σ|Δp| / Σp, at which the iteration stops
 PRESSURE_TOLERANCE = 1e-6
@@ -89,6 +88,38 @@ def love_kernel(n: int, dx: float, dy: float | None = None, m: int | None = None
             + corner(x - hx, y - hy))
 
 
+#: at most this many kernel transforms are kept (one per grid the runs have used)
+KERNEL_CACHE_SIZE = 64
+_KERNELS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+
+#: a step whose contact-set changes touch at most ``count × n × m`` ≤ this many
+#: kernel entries updates the displacement directly instead of by FFT: on the 48 × 48
+#: grid one FFT convolution costs ~130 µs and the compiled direct sum ~1 ns per entry
+DIRECT_UPDATE_ENTRIES = 100_000
+
+
+def kernel_transforms(n: int, dx_m: float, estar_Pa: float, dy_m: float, m: int
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """The influence kernel ``love_kernel / (π E*)`` [m/Pa] of a grid and its rfft2, cached.
+
+    Keyed by everything the kernel depends on (cells, cell sides, E*), so an
+    entry can never be stale; the arrays are read-only.  A solver re-made for
+    a grid already used (the contact grid of every update, the rim band's
+    sizes) skips the kernel's logarithms and its FFT.
+    """
+    key = (int(n), int(m), float(dx_m), float(dy_m), float(estar_Pa))
+    hit = _KERNELS.get(key)
+    if hit is None:
+        kernel = love_kernel(n, dx_m, dy_m, m) / (math.pi * estar_Pa)
+        kf = np.fft.rfft2(kernel)
+        kernel.flags.writeable = False
+        kf.flags.writeable = False
+        if len(_KERNELS) >= KERNEL_CACHE_SIZE:
+            _KERNELS.pop(next(iter(_KERNELS)))
+        hit = _KERNELS[key] = (kernel, kf)
+    return hit
+
+
 class HalfSpaceSolver:
     """Force-controlled elastic half-space contact on a grid of rectangular cells.
 
@@ -114,30 +145,49 @@ class HalfSpaceSolver:
         self.dy = self.dx if dy_m is None else float(dy_m)
         self.m = self.n if m is None else int(m)
         self.cell_area = self.dx * self.dy
-        self._kf = sfft.rfft2(love_kernel(self.n, self.dx, self.dy, self.m)
-                              / (math.pi * self.estar))
-        self._pad = np.zeros((2 * self.n, 2 * self.m))
+        self._kernel, self._kf = kernel_transforms(self.n, self.dx, self.estar, self.dy,
+                                                   self.m)
+        #: FFT convolutions, direct displacement updates and grown boxes of the solves so far
+        self.convolutions = 0
+        self.direct_updates = 0
+        self.box_misses = 0
+        self._last = None        # (approach, force) of the last solve: the next box's guess
 
     def displacement(self, p: np.ndarray) -> np.ndarray:
         """Surface displacement [m] of the composite half-space under cell pressures p [Pa]."""
-        n, m = self.n, self.m
-        pad = self._pad
-        pad[:n, :m] = p
-        pad[n:, :] = 0.0
-        pad[:n, m:] = 0.0
-        pf = sfft.rfft2(pad)
-        pf *= self._kf
-        return sfft.irfft2(pf, s=pad.shape, overwrite_x=True)[:n, :m]
+        self.convolutions += 1
+        return _convolve(p, self._kf)
 
     def solve(self, gap_m: np.ndarray, force_N: float, warm: np.ndarray | None = None,
-              tol: float = PRESSURE_TOLERANCE, max_iter: int = MAX_ITERATIONS
-              ) -> ContactSolution:
+              tol: float = PRESSURE_TOLERANCE, max_iter: int = MAX_ITERATIONS,
+              direct: bool = True, box: bool = True) -> ContactSolution:
         """Pressure carrying ``force_N`` on the rigid gap ``gap_m`` (n, m) [m].
 
         ``warm``: a previous pressure field (any scale) to start from; otherwise
         a uniform pressure on the cells within the smallest 10 % of the gap.
         Polonsky & Keer (Wear 231:206, 1999), with the load enforced by
         rescaling after every step.
+
+        Two shortcuts give the same solution (``direct`` and ``box`` False: the
+        reference the tests compare with):
+
+        * the displacement of the new pressure is not convolved afresh at every
+          step: the step is ``p' = s (p − τ t + c)`` with ``K t`` already at hand
+          and ``c`` the few cells that left or entered the contact, so
+          ``K p' = s (K p − τ K t + K c)`` with ``K c`` summed directly (when ``c``
+          is small, see :data:`DIRECT_UPDATE_ENTRIES`): one FFT convolution per
+          iteration instead of two, the same iterates to round-off;
+        * the iteration runs on a box of the grid around the contact, not the whole
+          grid.  In contact ``g = δ − w`` with ``w > 0``: the loaded cells lie where
+          ``g < δ``, and well inside that.  The box holds the cells with
+          ``g ≤ BOX_APPROACH_FRACTION × δ``, δ guessed from the last solve's
+          approach scaled as Hertz's, ``δ ∝ F^(2/3)`` (a cold solve, without ``warm``,
+          starts on the whole grid).  Its solution is the whole
+          grid's when the deformed gap ``g + w − δ`` is ≥ 0 on every cell outside
+          (one full-grid convolution checks it); where it is not, the box grows to
+          take those cells in and the iteration goes on from where it is.  On the
+          worn founding case the box is about half the grid (the contact a quarter):
+          −18 % CPU on a cycle's solves, −15 % on a table's.
         """
         g0 = np.asarray(gap_m, dtype=float)
         area = self.cell_area
@@ -146,22 +196,115 @@ class HalfSpaceSolver:
         if warm is not None and warm.shape == g0.shape and warm.sum() > 0:
             p = np.maximum(warm, 0.0)
         else:
+            p = None
+        guess = None
+        # only a warm solve reads the last solve's approach: a cold one depends on its
+        # arguments alone (a resumed run repeats the uninterrupted one exactly)
+        if box and p is not None and self._last is not None:
+            guess = (self._last[0] * (force_N / self._last[1]) ** (2.0 / 3.0)
+                     * BOX_APPROACH_FRACTION)
+        lo = (0, 0, self.n, self.m) if guess is None else _box(g0 <= guess, None, self.n, self.m)
+        it = 0
+        while True:
+            i0, j0, i1, j1 = lo
+            sub_p = None if p is None else np.ascontiguousarray(p[i0:i1, j0:j1])
+            if sub_p is not None and not sub_p.any():
+                sub_p = None
+            sol = self._iterate(np.ascontiguousarray(g0[i0:i1, j0:j1]), force_N, sub_p, tol,
+                                max_iter - it, direct)
+            it += sol.iterations
+            p = np.zeros_like(g0)
+            p[i0:i1, j0:j1] = sol.pressure_Pa
+            if lo == (0, 0, self.n, self.m) or it >= max_iter:
+                break
+            # the deformed gap outside the box, on the whole grid: where it is negative
+            # the contact reaches beyond the box
+            reach = g0 + self.displacement(p) < sol.approach_m
+            reach[i0:i1, j0:j1] = False
+            if not reach.any():
+                break
+            self.box_misses += 1
+            lo = _box(reach, lo, self.n, self.m)
+        self._last = (sol.approach_m, force_N)
+        return ContactSolution(p, sol.approach_m, it, float(np.count_nonzero(p) * area))
+
+    def _iterate(self, g0: np.ndarray, force_N: float, p: np.ndarray | None, tol: float,
+                 max_iter: int, direct: bool) -> ContactSolution:
+        """Polonsky & Keer on the grid of ``g0`` (the whole grid or a box of it)."""
+        area = self.cell_area
+        n, m = g0.shape
+        kernel, kf = kernel_transforms(n, self.dx, self.estar, self.dy, m)
+        if p is None:
             p = (g0 <= g0.min() + 0.1 * (np.ptp(g0) + 1e-30)).astype(float)
         p *= force_N / (area * p.sum())
         t = np.zeros_like(p)
         gap = np.empty_like(p)
         old = np.empty_like(p)
+        cells = np.empty((p.size, 2), dtype=np.int64)
+        corr = np.empty(p.size)
+        limit = DIRECT_UPDATE_ENTRIES // p.size if direct else -1
         state = np.array([1.0, 0.0])        # |g|² of the previous step, conjugacy switch
         approach = 0.0
         it = 0
+        w = _convolve(p, kf)
+        self.convolutions += 1
         while it < max_iter:
             it += 1
-            approach = _residual(g0, self.displacement(p), p, gap, t, state)
-            r = self.displacement(t)
-            change = _step(p, t, r, gap, state, force_N / area, old)
+            approach = _residual(g0, w, p, gap, t, state)
+            r = _convolve(t, kf)
+            self.convolutions += 1
+            change, tau, scale, count = _step(p, t, r, gap, state, force_N / area, old,
+                                              cells, corr)
             if change < tol:
                 break
-        return ContactSolution(p, approach, it, float(np.count_nonzero(p) * area))
+            if 0 <= count <= limit:
+                _update_displacement(w, r, tau, scale, kernel, cells, corr, count)
+                self.direct_updates += 1
+            else:
+                w = _convolve(p, kf)
+                self.convolutions += 1
+        return ContactSolution(p, approach, it, 0.0)
+
+
+def _convolve(p: np.ndarray, kf: np.ndarray) -> np.ndarray:
+    """``K * p`` on the (n, m) grid of p, ``kf`` the rfft2 of K in DC-FFT layout (2n, 2m).
+
+    As 1-D transforms that let the FFT pad p with zeros itself (half the rows of
+    the forward transform are zero and half the rows of the inverse are not needed).
+    """
+    n, m = p.shape
+    a = np.fft.rfft(p, n=2 * m, axis=1)
+    b = np.fft.fft(a, n=2 * n, axis=0)
+    b *= kf
+    c = np.fft.ifft(b, axis=0)[:n]
+    return np.ascontiguousarray(np.fft.irfft(c, n=2 * m, axis=1)[:, :m])
+
+
+#: the box holds the cells whose gap is below this fraction of the guessed approach
+#: (HalfSpaceSolver.solve; Hertz's contact edge sits at 0.5).  0.7 on the worn founding
+#: cycle: 9 of 125 boxes grew once; 0.5: 45 grew, more iterations; 0.9: larger boxes
+BOX_APPROACH_FRACTION = 0.7
+#: box sides are rounded up to a multiple of this many cells (fewer kernel sizes to cache)
+BOX_STEP = 4
+
+
+def _box(mask: np.ndarray, old, n: int, m: int) -> tuple[int, int, int, int]:
+    """Index box ``(i0, j0, i1, j1)`` holding the cells of ``mask`` (and the box ``old``),
+    one cell of margin, sides rounded up to :data:`BOX_STEP` within the (n, m) grid."""
+    rows = np.flatnonzero(mask.any(axis=1))
+    cols = np.flatnonzero(mask.any(axis=0))
+    if rows.size == 0:
+        return (0, 0, n, m)
+    i0, i1, j0, j1 = rows[0] - 1, rows[-1] + 2, cols[0] - 1, cols[-1] + 2
+    if old is not None:
+        i0, j0, i1, j1 = min(i0, old[0]), min(j0, old[1]), max(i1, old[2]), max(j1, old[3])
+    out = []
+    for a, b, size in ((i0, i1, n), (j0, j1, m)):
+        a, b = max(int(a), 0), min(int(b), size)
+        want = min(-(-(b - a) // BOX_STEP) * BOX_STEP, size)
+        a = max(min(a, size - want), 0)
+        out.append((a, a + want))
+    return (out[0][0], out[1][0], out[0][1], out[1][1])
 
 
 @numba.njit(cache=True)
@@ -195,12 +338,14 @@ def _residual(g0, w, p, gap, t, state):
 
 
 @numba.njit(cache=True)
-def _step(p, t, r, gap, state, load, old):
-    """One constrained step along t (``r = K t``); returns Σ|Δp|/Σp.
+def _step(p, t, r, gap, state, load, old, cells, corr):
+    """One constrained step along t (``r = K t``); returns (Σ|Δp|/Σp, τ, scale, count).
 
     Cells leaving p ≥ 0 are set to zero; cells outside the contact that overlap
     enter it (and reset the conjugacy); the total is rescaled to ``load`` = F/A.
-    ``old`` is a work array.
+    ``old`` is a work array.  The new field is ``scale (p − τ t + c)``: the
+    ``count`` cells of ``c`` (the clipped and the entering ones) go to ``cells``
+    (index pairs) and ``corr`` (their c).
     """
     n0, n1 = p.shape
     r_sum = 0.0
@@ -221,16 +366,26 @@ def _step(p, t, r, gap, state, load, old):
     tau = num / den if den != 0.0 else 0.0
     entered = False
     total = 0.0
+    k = 0
     for i in range(n0):
         for j in range(n1):
             o = p[i, j]
             old[i, j] = o
             if o > 0.0:
                 new = o - tau * t[i, j]
-                p[i, j] = new if new > 0.0 else 0.0
+                if new > 0.0:
+                    p[i, j] = new
+                else:
+                    p[i, j] = 0.0
+                    cells[k, 0], cells[k, 1] = i, j
+                    corr[k] = -new
+                    k += 1
             elif gap[i, j] < 0.0:
                 p[i, j] = -tau * gap[i, j]
                 entered = True
+                cells[k, 0], cells[k, 1] = i, j
+                corr[k] = p[i, j]
+                k += 1
             total += p[i, j]
     state[1] = 0.0 if entered else 1.0
     scale = load / total if total > 0.0 else 0.0
@@ -239,7 +394,37 @@ def _step(p, t, r, gap, state, load, old):
         for j in range(n1):
             p[i, j] *= scale
             change += abs(p[i, j] - old[i, j])
-    return change / load
+    return change / load, tau, scale, k
+
+
+@numba.njit(cache=True)
+def _update_displacement(w, r, tau, scale, kernel, cells, corr, count):
+    """``w ← scale (w − τ r + K c)`` in place, ``K c`` summed over the ``count`` cells of c.
+
+    ``kernel`` is the (2n, 2m) influence array in DC-FFT layout: the offset
+    ``(i − i₀, j − j₀)`` sits at index ``(i − i₀) mod 2n, (j − j₀) mod 2m``.
+    """
+    n0, n1 = w.shape
+    k0, k1 = kernel.shape
+    for i in range(n0):
+        for j in range(n1):
+            w[i, j] -= tau * r[i, j]
+    for c in range(count):
+        i0 = cells[c, 0]
+        j0 = cells[c, 1]
+        v = corr[c]
+        for i in range(n0):
+            di = i - i0
+            if di < 0:
+                di += k0
+            for j in range(n1):
+                dj = j - j0
+                if dj < 0:
+                    dj += k1
+                w[i, j] += v * kernel[di, dj]
+    for i in range(n0):
+        for j in range(n1):
+            w[i, j] *= scale
 
 
 def foundation_pressure(gap_m: np.ndarray, force_N: float, modulus_Pa_per_m: float,
