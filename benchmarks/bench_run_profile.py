@@ -43,7 +43,7 @@ from pathlib import Path
 #: inside another is also listed under it, e.g. the solves inside the tables)
 PARTS = (
     ("worn-gap pressure of the measured cycles", "hipdyn.wear.solved", "SolvedWear.cycle"),
-    ("calibrated force tables", "hipdyn.wear.running_in", "SolvedWearRun.contact_table"),
+    ("calibrated force tables", "hipdyn.wear.schedule", "SolvedSchedule.contact_table"),
     ("half-space solves", "hipdyn.contact.halfspace", "HalfSpaceSolver.solve"),
     ("FFT displacement evaluations", "hipdyn.contact.halfspace",
      "HalfSpaceSolver.displacement"),
@@ -51,8 +51,9 @@ PARTS = (
     ("dynamics (integrate_head)", "hipdyn.dynamics.stepper", "integrate_head"),
     ("dynamics set-up (Simulation, kernels from cache)", "hipdyn.simulate",
      "Simulation.__init__"),
-    ("coal check of the worn cup", "hipdyn.runner", "CaseRunner._coal_check"),
-    ("wear-field files", "hipdyn.results", "write_wear_field"),
+    ("coal check of the worn cup", "hipdyn.guards", "geometry_check"),
+    ("wear-field files", "hipdyn.resultdir", "ResultDir.write_wear_field"),
+    ("checkpoints", "hipdyn.resultdir", "ResultDir.write_checkpoint"),
     ("run's end (_finish)", "hipdyn.runner", "CaseRunner._finish"),
     ("building the argument parser", "hipdyn.cli", "build_parser"),
 )

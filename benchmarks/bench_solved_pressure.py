@@ -24,10 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from hipdyn.contact.calibrated import build_table
 from hipdyn.gait import iso14242_1
 from hipdyn.params import Case
 from hipdyn.simulate import Simulation
+from hipdyn.wear.calibrated import build_table
 from hipdyn.wear.solved import CycleKinematics, SolvedWear
 from hipdyn.wear.surface import surfaces_for
 
