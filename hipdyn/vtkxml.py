@@ -77,6 +77,8 @@ def write_vtp(path: str | os.PathLike, points: np.ndarray, faces: np.ndarray,
     -------
     Path
     """
+    from vtkmodules.vtkCommonCore import vtkObject
+    from vtkmodules.vtkCommonMisc import vtkErrorCode
     from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter
 
     poly = _polydata(points, faces, point_arrays)
@@ -91,9 +93,32 @@ def write_vtp(path: str | os.PathLike, points: np.ndarray, faces: np.ndarray,
         writer.SetCompressorTypeToZLib()
         # level 1: half the time of the default level for 4 % more bytes (measured, level 6)
         writer.SetCompressionLevel(1)
-        if writer.Write() != 1:
-            raise OSError(f"VTK could not write {tmp}")
+        # VTK prints its own multi-line C++ report of a failed write; hipdyn says it in one
+        # line instead, with the file and the reason
+        shown = vtkObject.GetGlobalWarningDisplay()
+        vtkObject.GlobalWarningDisplayOff()
+        try:
+            ok = writer.Write() == 1
+        finally:
+            vtkObject.SetGlobalWarningDisplay(shown)
+        if not ok:
+            code = writer.GetErrorCode()
+            full = code == vtkErrorCode.OutOfDiskSpaceError or _disk_full(path.parent)
+            reason = ("the disk is full" if full else
+                      vtkErrorCode.GetStringFromErrorCode(code) or "VTK's writer failed")
+            raise error(f"{path}: cannot write the ParaView file ({reason}); free disk space "
+                        "or choose another --out, then resume with 'hipdyn run --resume DIR'")
     return path
+
+
+def _disk_full(folder: Path, margin_bytes: int = 1 << 20) -> bool:
+    """True when less than ``margin_bytes`` are free where ``folder`` lives."""
+    import shutil
+
+    try:
+        return shutil.disk_usage(folder).free < margin_bytes
+    except OSError:
+        return False
 
 
 def write_pvd(path: str | os.PathLike, entries: list[tuple[float, str]],

@@ -361,3 +361,44 @@ def test_vtk_reader_sees_the_arrays(small_result_dir):
     names = {data.GetArrayName(k) for k in range(data.GetNumberOfArrays())}
     assert {"wear_depth_um", "wear_rate_um_per_Mc"} <= names
     assert reader.GetOutput().GetNumberOfCells() > 0
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 96 kB tmpfs (root only: skipped where it cannot be mounted)."""
+    mount = tmp_path / "disk"
+    mount.mkdir()
+    proc = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=96k", "tmpfs", str(mount)],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        pytest.skip(f"cannot mount a small tmpfs here ({proc.stderr.strip()})")
+    try:
+        yield mount
+    finally:
+        subprocess.run(["umount", str(mount)], capture_output=True)
+
+
+@pytest.mark.slow
+def test_a_full_disk_is_one_line_a_failed_status_and_no_lock(small_disk):
+    out = small_disk / "r"
+    proc = hipdyn("run", "--no-wear", "--cycles", "1", "--friction", "none", "--out", out,
+                  "--quiet")
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert "No space left on device" in proc.stderr and str(out) in proc.stderr
+    assert read_state(out)["state"] == "failed"
+    assert not (out / ".hipdyn.lock").exists()
+    assert not [p for p in out.iterdir() if "hipdyn-tmp" in p.name]
+
+
+def test_vtk_on_a_full_disk_names_the_file_and_the_reason(small_disk, capfd):
+    from hipdyn.vtkxml import write_vtp
+
+    rng = np.random.default_rng(1)
+    points = rng.random((20000, 3))
+    with pytest.raises(ResultsError, match=r"a\.vtp: cannot write the ParaView file \(the disk "
+                                           r"is full\)"):
+        write_vtp(small_disk / "a.vtp", points, rng.integers(0, 20000, (40000, 3)),
+                  {"d": rng.random(20000)})
+    assert "vtkXMLPolyDataWriter" not in capfd.readouterr().err, "VTK's own report is silenced"
+    assert list(small_disk.iterdir()) == []
