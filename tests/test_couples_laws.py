@@ -125,13 +125,19 @@ def test_solved_wear_area_law_volume_is_C_times_area_times_sliding(iso_gait):
                                              cup_wear_area_coefficient=c)
     vol = float(cw.cup_dh_m @ cup.areas_m2)
     assert vol == pytest.approx(c * float(cw.cup_slide_m @ cup.areas_m2), rel=1e-12, abs=0)
-    area = np.pi * cw.series["contact_radius_m"] ** 2
+    # the nodes' areas lie on the sphere: a patch of projected radius a covers the cap
+    # 2πR²(1 − cos θ), sin θ = a/R (11 % more than πa² for this wide PE patch, a ≈ 8 mm)
+    rc = case.geometry.cup_radius_m
+    a = np.minimum(cw.series["contact_radius_m"], rc)
+    area = 2 * np.pi * rc**2 * (1 - np.sqrt(1 - (a / rc) ** 2))
     rh = case.geometry.head_radius_m
     v = np.cross(kin.omega_rad_per_s, rh * kin.normal)
     speed = np.linalg.norm(v - np.sum(v * kin.normal, axis=1)[:, None] * kin.normal, axis=1)
     estimate = c * float(np.sum(area * speed * kin.dt_s))
-    # nodes off the centre slide a little slower than the centre (wide PE patch)
-    assert 0.8 < vol / estimate < 1.05
+    # measured 1.036–1.040 at mesh levels 4–6 (the nodes' own slip varies over the patch);
+    # a node set that misses the patch's edge (the grid grows within this first cycle from
+    # the Hertz width, 4.9 → 10.8 mm) gave 0.90
+    assert 0.98 < vol / estimate < 1.08
     # the head keeps Archard with its own, tiny factor: V_head ≈ k_head ∫F ds (the wide
     # patch's resultant is F along n, so Σ p a exceeds F by 1/cos over the patch)
     k_head = case.material.head_wear_factor_m2_per_N

@@ -43,7 +43,7 @@ def test_direct_update_equals_full_convolution(warm):
     assert fast.iterations == ref.iterations
     np.testing.assert_allclose(fast.pressure_Pa, ref.pressure_Pa, rtol=0,
                                atol=1e-9 * ref.pressure_Pa.max())
-    assert fast.approach_m == pytest.approx(ref.approach_m, rel=1e-10)
+    assert fast.approach_m == pytest.approx(ref.approach_m, rel=1e-10, abs=0)
     # and the displacement the fast path carried equals a fresh convolution of its field
     w = solver.displacement(fast.pressure_Pa)
     gap_def = gap + w - fast.approach_m
@@ -68,10 +68,10 @@ def test_box_solve_equals_whole_grid(force):
     ref = HalfSpaceSolver(n, dx, ESTAR).solve(gap, force, warm=start, tol=1e-9, box=False)
     # the same problem solved to 1e-9: the fields agree to a few times the tolerance
     assert np.abs(fast.pressure_Pa - ref.pressure_Pa).sum() < 1e-7 * ref.pressure_Pa.sum()
-    assert fast.approach_m == pytest.approx(ref.approach_m, rel=1e-7)
+    assert fast.approach_m == pytest.approx(ref.approach_m, rel=1e-7, abs=0)
     assert np.array_equal(fast.pressure_Pa > 0, ref.pressure_Pa > 0)
     assert np.abs(grown.pressure_Pa - ref.pressure_Pa).sum() < 1e-7 * ref.pressure_Pa.sum()
-    assert grown.approach_m == pytest.approx(ref.approach_m, rel=1e-7)
+    assert grown.approach_m == pytest.approx(ref.approach_m, rel=1e-7, abs=0)
 
 
 def test_lazy_parser_knows_every_command():
