@@ -454,7 +454,12 @@ class ResultDir:
         self.write_npz(GAIT_NPZ_FILE, **gait_arrays(gait))
 
     def write_gait_csv(self, gait) -> None:
-        self.write_text(GAIT_CSV_FILE, gait_csv_text(gait))
+        """gait.csv: the gait exactly (floats round-trip), for DIR/case.toml's gait.file."""
+        from hipdyn.gait.csv_writer import gait_csv_text
+
+        self.write_text(GAIT_CSV_FILE, gait_csv_text(
+            gait, angle_unit="rad", exact=True, comment="saved with a hipdyn run",
+            where=str(self.path / GAIT_CSV_FILE)))
 
     def write_checkpoint(self, arrays: dict) -> None:
         # written after every update and removed at the end: zlib would cost more time
@@ -483,26 +488,3 @@ def _pvd_entries(path: Path) -> list[tuple[float, str]]:
         return read_pvd(path)
     except (OSError, ParseError, TypeError, ValueError):
         return []  # rebuilt from the updates that follow
-
-
-def gait_csv_text(gait) -> str:
-    """The gait as a hipdyn gait CSV (radians, newtons, 17 significant digits: exact).
-
-    ``case.toml`` points at it (``gait.file``) when the gait came from files, so
-    ``hipdyn run DIR/case.toml`` reruns the same cycle.
-    """
-    from hipdyn.gait.cycle import ANGLE_NAMES
-
-    def one_line(text) -> str:
-        return " ".join(str(text).split())
-
-    head = ["# hipdyn gait cycle saved with a run, CSV schema in docs/gait_input.md",
-            f"# name: {one_line(gait.name)}", f"# source: {one_line(gait.source)}",
-            f"# force_frame: {gait.force_frame}", f"# period_s: {gait.period_s!r}"]
-    if gait.body_mass_kg is not None:
-        head.append(f"# body_mass_kg: {gait.body_mass_kg!r}")
-    head.append(",".join(["time [s]", *(f"{a} [rad]" for a in ANGLE_NAMES), "Fx [N]", "Fy [N]",
-                          "Fz [N]"]))
-    rows = np.column_stack([gait.time_s, gait.angles_rad, gait.force_N])
-    body = [",".join(repr(float(v)) for v in row) for row in rows]
-    return "\n".join(head + body) + "\n"

@@ -9,8 +9,9 @@ import pytest
 
 from hipdyn.errors import CaseError
 from hipdyn.params import Case
+from hipdyn.wear.deposit import deposit as _deposit
 from hipdyn.wear.laws import WEAR_LAWS, CrossShear, cross_shear_ratio
-from hipdyn.wear.solved import CycleKinematics, SolvedWear, _deposit
+from hipdyn.wear.solved import CycleKinematics, SolvedWear
 from hipdyn.wear.surface import surfaces_for
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from hipdyn.wear.solved import _deposit
+from hipdyn.wear.deposit import deposit as _deposit
 
 
 def test_solved_deposit_carries_the_force_and_each_nodes_own_slip():

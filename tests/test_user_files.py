@@ -19,8 +19,9 @@ import pytest
 from hipdyn.checkpoint import RunState, checkpoint_arrays, read_checkpoint
 from hipdyn.errors import ResultsError
 from hipdyn.gait import iso14242_1
+from hipdyn.gait.csv_writer import gait_csv_text
 from hipdyn.params import Case
-from hipdyn.resultdir import Manifest, ResultDir, gait_csv_text, write_npz_atomic
+from hipdyn.resultdir import Manifest, ResultDir, write_npz_atomic
 from hipdyn.results import MANIFEST_FILE
 
 #: each test starts hipdyn processes (seconds each); the manifest unit tests are fast

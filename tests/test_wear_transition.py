@@ -22,8 +22,9 @@ from hipdyn.couples import (
 )
 from hipdyn.errors import CaseError
 from hipdyn.params import Case, case_from_dict
+from hipdyn.wear.deposit import deposit as _deposit
 from hipdyn.wear.laws import WEAR_LAWS, Transition, patch_multiplier, transition_warnings
-from hipdyn.wear.solved import CycleKinematics, SolvedWear, _deposit
+from hipdyn.wear.solved import CycleKinematics, SolvedWear
 from hipdyn.wear.surface import surfaces_for
 
 LAW = WEAR_LAWS["transition"]

@@ -1,5 +1,6 @@
 """Gait input: the cycle object, the built-in ISO 14242-1 cycle and file readers."""
 
+from hipdyn.gait.csv_writer import write_hipdyn_csv
 from hipdyn.gait.cycle import (
     ANGLE_NAMES,
     EULER_SEQUENCE,
@@ -23,7 +24,7 @@ from hipdyn.gait.orthoload_files import (
     read_orthoload_trial_csv,
     read_orthoload_xlsx,
 )
-from hipdyn.gait.readers import read_hipdyn_csv, write_hipdyn_csv
+from hipdyn.gait.readers import read_hipdyn_csv
 from hipdyn.gait.seam import SeamBlend
 from hipdyn.gait.strides import StrideSet, find_strides
 

@@ -36,6 +36,7 @@ from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
 from hipdyn.errors import GaitError
+from hipdyn.gait.csv_writer import write_text_atomic
 from hipdyn.gait.cycle import (
     BLEND_FRACTION,
     EULER_SEQUENCE,
@@ -52,7 +53,6 @@ from hipdyn.gait.readers import (
     refuse_beyond,
     refuse_degree_like_radians,
     warn_if_radian_like,
-    write_text_atomic,
 )
 
 log = logging.getLogger("hipdyn")

@@ -34,8 +34,6 @@ from pathlib import Path
 
 import numpy as np
 
-from hipdyn.atomic import atomic_target as _atomic_target
-from hipdyn.atomic import write_text_atomic as _write_text_atomic
 from hipdyn.errors import GaitError
 from hipdyn.gait.cycle import (
     ANGLE_NAMES,
@@ -43,7 +41,6 @@ from hipdyn.gait.cycle import (
     STANDARD_GRAVITY_M_PER_S2,
     GaitCycle,
     body_weight_N,
-    newton_to_percent_bw,
 )
 
 log = logging.getLogger("hipdyn")
@@ -580,62 +577,3 @@ def read_hipdyn_csv(path: str | os.PathLike, *, period_s: float | None = None,
         log.info("%s: cycle of %g s run at %g s", table.path, cycle.period_s, period_s)
         cycle = cycle.with_period(period_s)
     return cycle
-
-
-def write_hipdyn_csv(cycle: GaitCycle, path: str | os.PathLike, *, angle_unit: str = "deg",
-                     force_unit: str = "N", comment: str = "") -> Path:
-    """Write ``cycle``'s samples in the hipdyn CSV schema, atomically.
-
-    Parameters
-    ----------
-    cycle : GaitCycle
-    path : str or path-like
-        Target file (written to a temporary file in the same folder, then renamed).
-    angle_unit : {"deg", "rad"}
-    force_unit : {"N", "kN", "%BW"}
-        "%BW" needs ``cycle.body_mass_kg``.
-    comment : str
-        Free text written as ``#`` lines at the top (one per line of text).
-
-    Returns
-    -------
-    pathlib.Path
-        The written file.
-    """
-    if angle_unit not in ANGLE_UNITS:
-        raise GaitError(f"angle unit '{angle_unit}' unknown; use one of {list(ANGLE_UNITS)}")
-    if force_unit == "%BW":
-        if cycle.body_mass_kg is None:
-            raise GaitError(f"{path}: forces in %BW need the body mass; set it first "
-                            "(cycle.with_body_mass(kg)) or write them in N")
-        force = newton_to_percent_bw(cycle.force_N, cycle.body_mass_kg)
-    elif force_unit in ("N", "kN"):
-        force = cycle.force_N / FORCE_UNITS[force_unit.casefold()]
-    else:
-        raise GaitError(f"force unit '{force_unit}' unknown; use N, kN or %BW")
-    angles = cycle.angles_rad / ANGLE_UNITS[angle_unit]
-
-    def one_line(text: str) -> str:
-        return " ".join(str(text).split())
-
-    head = [f"# {one_line(c)}" for c in comment.splitlines()]
-    head.append("# hipdyn gait cycle, CSV schema in docs/gait_input.md")
-    head += [f"# name: {one_line(cycle.name)}", f"# source: {one_line(cycle.source)}",
-             f"# force_frame: {cycle.force_frame}", f"# period_s: {cycle.period_s:.12g}"]
-    if cycle.body_mass_kg is not None:
-        head.append(f"# body_mass_kg: {cycle.body_mass_kg:.12g}")
-    head.append(",".join(["time [s]", *(f"{a} [{angle_unit}]" for a in ANGLE_NAMES),
-                          *(f"{c} [{force_unit}]" for c in ("Fx", "Fy", "Fz"))]))
-    rows = np.column_stack([cycle.time_s, angles, force])
-    body = [",".join(f"{v:.10g}" for v in row) for row in rows]
-    return write_text_atomic(path, "\n".join(head + body) + "\n")
-
-
-def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically; a folder that cannot be written is a GaitError."""
-    return _write_text_atomic(path, text, GaitError)
-
-
-def atomic_target(path: str | os.PathLike):
-    """:func:`hipdyn.atomic.atomic_target` reporting failures as GaitError."""
-    return _atomic_target(path, GaitError)

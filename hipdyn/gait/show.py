@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 
 from hipdyn.errors import GaitError
+from hipdyn.gait.csv_writer import atomic_target
 from hipdyn.gait.cycle import ANGLE_NAMES, GaitCycle
 from hipdyn.gait.options import PreparedGait, prepare_gait
-from hipdyn.gait.readers import atomic_target
 from hipdyn.gait.seam import report_units
 
 #: evaluation points per cycle for peaks, ranges and the plot

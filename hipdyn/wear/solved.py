@@ -32,7 +32,6 @@ import math
 import time
 from dataclasses import dataclass, field
 
-import numba
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -44,6 +43,7 @@ from hipdyn.contact.rim_solver import RimSolution, RimSolver, band_node_pressure
 from hipdyn.gait.cycle import EULER_SEQUENCE, GaitCycle
 from hipdyn.layout import TIMESERIES_COLUMNS
 from hipdyn.params import Case
+from hipdyn.wear.deposit import deposit, node_pressure
 from hipdyn.wear.laws import WEAR_LAWS, Transition, cross_shear_ratio
 from hipdyn.wear.surface import WornSurface
 
@@ -151,102 +151,6 @@ def angular_velocity(gait: GaitCycle, t) -> np.ndarray:
     om = rate[:, 1:2] * u2 + rate[:, 2:3] * u3
     om[:, 2] += rate[:, 0]
     return om
-
-
-@numba.njit(cache=True)
-def _node_pressure(dirs, cand, rot, e, n, t1, t2, p, dx, half, r_map, r_node, is_head,
-                   cos_min, idx, val, cosn):
-    """Pressure at the candidate nodes ``cand`` that fall on the grid; returns their count.
-
-    Cup nodes sit at ``R_cup u``; head nodes at ``e + R_head R v``; both are mapped to
-    the grid through the direction of that point from the cup centre.
-    """
-    m = 0
-    cells = p.shape[0]
-    for ci in range(cand.shape[0]):
-        i = cand[ci]
-        ux = rot[0, 0] * dirs[i, 0] + rot[0, 1] * dirs[i, 1] + rot[0, 2] * dirs[i, 2]
-        uy = rot[1, 0] * dirs[i, 0] + rot[1, 1] * dirs[i, 1] + rot[1, 2] * dirs[i, 2]
-        uz = rot[2, 0] * dirs[i, 0] + rot[2, 1] * dirs[i, 1] + rot[2, 2] * dirs[i, 2]
-        c = ux * n[0] + uy * n[1] + uz * n[2]
-        if c < cos_min:
-            continue
-        if is_head:
-            qx, qy, qz = e[0] + r_node * ux, e[1] + r_node * uy, e[2] + r_node * uz
-            q = math.sqrt(qx * qx + qy * qy + qz * qz)
-            qx, qy, qz = qx / q, qy / q, qz / q
-        else:
-            qx, qy, qz = ux, uy, uz
-        x = r_map * (qx * t1[0] + qy * t1[1] + qz * t1[2])
-        y = r_map * (qx * t2[0] + qy * t2[1] + qz * t2[2])
-        fi = (x + half) / dx - 0.5
-        fj = (y + half) / dx - 0.5
-        if fi < 0.0 or fj < 0.0 or fi > cells - 1 or fj > cells - 1:
-            continue
-        i0 = min(int(fi), cells - 2)
-        j0 = min(int(fj), cells - 2)
-        a = fi - i0
-        b = fj - j0
-        pv = ((1 - a) * ((1 - b) * p[i0, j0] + b * p[i0, j0 + 1])
-              + a * ((1 - b) * p[i0 + 1, j0] + b * p[i0 + 1, j0 + 1]))
-        if pv <= 0.0:
-            continue
-        idx[m] = i
-        val[m] = pv
-        cosn[m] = c
-        m += 1
-    return m
-
-
-@numba.njit(cache=True)
-def _deposit(dirs, rot, areas, idx, val, cosn, m, force, ve, om, r_head, dt, work, slide,
-             tensor, p_on=math.inf, p_full=math.inf, severe=None):
-    """Scale the node pressures to carry ``force`` along n, then add per node ``p |v_T| dt``
-    (work), ``|v_T| dt`` (slide) and the friction-work tensor ``p v vᵀ/|v| dt`` in the
-    node's own frame (xx, yy, zz, xy, xz, yz; head nodes: femur frame, ``Rᵀ v``).
-
-    With ``severe`` given, also ``s(p) p |v_T| dt`` of the nodes above ``p_on`` (the
-    transition law's severe work; s rises linearly to 1 at ``p_full``, a step when equal)."""
-    total = 0.0
-    for j in range(m):
-        total += areas[idx[j]] * val[j] * cosn[j]
-    if total <= 0.0:
-        return 0.0
-    scale = force / total
-    pmax = 0.0
-    for j in range(m):
-        i = idx[j]
-        ux = rot[0, 0] * dirs[i, 0] + rot[0, 1] * dirs[i, 1] + rot[0, 2] * dirs[i, 2]
-        uy = rot[1, 0] * dirs[i, 0] + rot[1, 1] * dirs[i, 1] + rot[1, 2] * dirs[i, 2]
-        uz = rot[2, 0] * dirs[i, 0] + rot[2, 1] * dirs[i, 1] + rot[2, 2] * dirs[i, 2]
-        sx = ve[0] + r_head * (om[1] * uz - om[2] * uy)
-        sy = ve[1] + r_head * (om[2] * ux - om[0] * uz)
-        sz = ve[2] + r_head * (om[0] * uy - om[1] * ux)
-        vn = sx * ux + sy * uy + sz * uz
-        tx, ty, tz = sx - vn * ux, sy - vn * uy, sz - vn * uz
-        v2 = tx * tx + ty * ty + tz * tz
-        v = math.sqrt(v2) if v2 > 0.0 else 0.0
-        pv = val[j] * scale
-        work[i] += pv * v * dt
-        slide[i] += v * dt
-        if severe is not None and pv > p_on:
-            s = 1.0 if pv >= p_full else (pv - p_on) / (p_full - p_on)
-            severe[i] += s * pv * v * dt
-        if v > 0.0:
-            # the tangential slip in the node's frame (Rᵀ t; R = I for cup nodes)
-            lx = rot[0, 0] * tx + rot[1, 0] * ty + rot[2, 0] * tz
-            ly = rot[0, 1] * tx + rot[1, 1] * ty + rot[2, 1] * tz
-            lz = rot[0, 2] * tx + rot[1, 2] * ty + rot[2, 2] * tz
-            w = pv * dt / v
-            tensor[i, 0] += w * lx * lx
-            tensor[i, 1] += w * ly * ly
-            tensor[i, 2] += w * lz * lz
-            tensor[i, 3] += w * lx * ly
-            tensor[i, 4] += w * lx * lz
-            tensor[i, 5] += w * ly * lz
-        if pv > pmax:
-            pmax = pv
-    return pmax
 
 
 @dataclass
@@ -501,7 +405,7 @@ class SolvedWear:
                     cnt = self._rim_nodes(rim, surf, r, idx, val, cosn)
                     nodes = idx[:cnt]
                     work0, slide0 = dh[nodes].copy(), sl[nodes].copy()
-                    _deposit(surf.directions, r, surf.areas_m2, idx, val, cosn, cnt, f,
+                    deposit(surf.directions, r, surf.areas_m2, idx, val, cosn, cnt, f,
                              kin.velocity_m_per_s[j], kin.omega_rad_per_s[j],
                              g.head_radius_m, float(kin.dt_s[j]), dh, sl, tn)
                     work = dh[nodes] - work0
@@ -548,11 +452,11 @@ class SolvedWear:
                 near = cells[surf.name].candidates[:cap_candidates(
                     cells[surf.name], nl[0], nl[1], nl[2], cos_min,
                     math.sqrt(1.0 - cos_min * cos_min))]
-                cnt = _node_pressure(surf.directions, near, r, e, grid.normal,
+                cnt = node_pressure(surf.directions, near, r, e, grid.normal,
                                      grid.t1, grid.t2, p,
                                      grid.dx_m, half, g.cup_radius_m, g.head_radius_m,
                                      is_head, cos_min, idx, val, cosn)
-                pm = _deposit(surf.directions, r, surf.areas_m2, idx, val, cosn, cnt, f, ve, om,
+                pm = deposit(surf.directions, r, surf.areas_m2, idx, val, cosn, cnt, f, ve, om,
                               g.head_radius_m, dt, dh, sl, tn, band[0], band[1], sv)
                 if not is_head:
                     peak_p[j] = pm
