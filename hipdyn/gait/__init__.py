@@ -1,64 +1,61 @@
-"""Gait input: the cycle object, the built-in ISO 14242-1 cycle and file readers."""
+"""Gait input: the cycle object, the built-in ISO 14242-1 cycle and file readers.
 
-from hipdyn.gait.csv_writer import write_hipdyn_csv
-from hipdyn.gait.cycle import (
-    ANGLE_NAMES,
-    EULER_SEQUENCE,
-    FORCE_FRAMES,
-    GaitCycle,
-    GaitTrial,
-    body_weight_N,
-    femur_to_pelvis,
-    heel_strikes,
-    mirror_left_to_right,
-    newton_to_percent_bw,
-    pelvis_to_femur,
-    percent_bw_to_newton,
-)
-from hipdyn.gait.iso14242 import BUILTIN, iso14242_1
-from hipdyn.gait.opensim import read_opensim, read_opensim_trial, read_storage
-from hipdyn.gait.options import gait_for_case, gait_from_args, load_gait, prepare_gait
-from hipdyn.gait.orthoload import hipdyn_to_orthoload, orthoload_to_hipdyn, read_orthoload_csv
-from hipdyn.gait.orthoload_files import (
-    read_orthoload_hip,
-    read_orthoload_trial_csv,
-    read_orthoload_xlsx,
-)
-from hipdyn.gait.readers import read_hipdyn_csv
-from hipdyn.gait.seam import SeamBlend
-from hipdyn.gait.strides import StrideSet, find_strides
+The names below are imported on first use (PEP 562): the readers pull in scipy's
+interpolation and signal modules (about a second), which ``hipdyn --help`` and a
+sub-command's ``--help`` need not pay for.
+"""
 
-__all__ = [
-    "ANGLE_NAMES",
-    "BUILTIN",
-    "EULER_SEQUENCE",
-    "FORCE_FRAMES",
-    "GaitCycle",
-    "GaitTrial",
-    "SeamBlend",
-    "StrideSet",
-    "body_weight_N",
-    "femur_to_pelvis",
-    "find_strides",
-    "gait_for_case",
-    "gait_from_args",
-    "heel_strikes",
-    "hipdyn_to_orthoload",
-    "iso14242_1",
-    "load_gait",
-    "mirror_left_to_right",
-    "newton_to_percent_bw",
-    "orthoload_to_hipdyn",
-    "pelvis_to_femur",
-    "percent_bw_to_newton",
-    "prepare_gait",
-    "read_hipdyn_csv",
-    "read_opensim",
-    "read_opensim_trial",
-    "read_orthoload_csv",
-    "read_orthoload_hip",
-    "read_orthoload_trial_csv",
-    "read_orthoload_xlsx",
-    "read_storage",
-    "write_hipdyn_csv",
-]
+from __future__ import annotations
+
+import importlib
+
+#: public name -> the module of hipdyn.gait that defines it
+_WHERE = {
+    "ANGLE_NAMES": "cycle",
+    "body_weight_N": "cycle",
+    "BUILTIN": "iso14242",
+    "EULER_SEQUENCE": "cycle",
+    "femur_to_pelvis": "cycle",
+    "find_strides": "strides",
+    "FORCE_FRAMES": "cycle",
+    "gait_for_case": "options",
+    "gait_from_args": "options",
+    "GaitCycle": "cycle",
+    "GaitTrial": "cycle",
+    "heel_strikes": "cycle",
+    "hipdyn_to_orthoload": "orthoload",
+    "iso14242_1": "iso14242",
+    "load_gait": "options",
+    "mirror_left_to_right": "cycle",
+    "newton_to_percent_bw": "cycle",
+    "orthoload_to_hipdyn": "orthoload",
+    "pelvis_to_femur": "cycle",
+    "percent_bw_to_newton": "cycle",
+    "prepare_gait": "options",
+    "read_hipdyn_csv": "readers",
+    "read_opensim": "opensim",
+    "read_opensim_trial": "opensim",
+    "read_orthoload_csv": "orthoload",
+    "read_orthoload_hip": "orthoload_files",
+    "read_orthoload_trial_csv": "orthoload_files",
+    "read_orthoload_xlsx": "orthoload_files",
+    "read_storage": "opensim",
+    "SeamBlend": "seam",
+    "StrideSet": "strides",
+    "write_hipdyn_csv": "csv_writer",
+}
+
+__all__ = sorted(_WHERE, key=str.casefold)
+
+
+def __getattr__(name: str):
+    module = _WHERE.get(name)
+    if module is None:
+        raise AttributeError(f"module 'hipdyn.gait' has no attribute '{name}'")
+    value = getattr(importlib.import_module(f"hipdyn.gait.{module}"), name)
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_WHERE})

@@ -28,10 +28,13 @@ import dataclasses
 import logging
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.spatial.transform import Rotation
+
+if TYPE_CHECKING:  # scipy's interpolate costs ~0.5 s to import: only where it is used
+    from scipy.interpolate import CubicSpline
+    from scipy.spatial.transform import Rotation
 
 from hipdyn.errors import GaitError
 from hipdyn.gait.seam import SeamBlend, close_seam, extension_width, zone_times
@@ -89,6 +92,8 @@ class GaitCycle:
     _spline: CubicSpline = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
+        from scipy.interpolate import CubicSpline
+
         t = np.asarray(self.time_s, dtype=float)
         ang = np.asarray(self.angles_rad, dtype=float)
         frc = np.asarray(self.force_N, dtype=float)
@@ -136,6 +141,8 @@ class GaitCycle:
 
     def rotation(self, t) -> Rotation:
         """Femur orientation in the pelvis frame at times ``t``."""
+        from scipy.spatial.transform import Rotation
+
         ang = self.evaluate(t)[0]
         return Rotation.from_euler(EULER_SEQUENCE, np.asarray(ang).reshape(-1, 3))
 
@@ -283,11 +290,15 @@ def femur_to_pelvis(angles_rad, vectors) -> np.ndarray:
     numpy.ndarray, shape of ``vectors`` (broadcast against ``angles_rad``)
         ``R(angles) · v``.
     """
+    from scipy.spatial.transform import Rotation
+
     return Rotation.from_euler(EULER_SEQUENCE, angles_rad).apply(vectors)
 
 
 def pelvis_to_femur(angles_rad, vectors) -> np.ndarray:
     """Inverse of :func:`femur_to_pelvis`: ``R(angles)ᵀ · v``; same shapes."""
+    from scipy.spatial.transform import Rotation
+
     return Rotation.from_euler(EULER_SEQUENCE, angles_rad).inv().apply(vectors)
 
 
@@ -382,6 +393,8 @@ class GaitTrial:
         interpolation between the recorded samples) plus every recorded sample
         strictly between them.
         """
+        from scipy.interpolate import CubicSpline
+
         self._check_window(t0, t1)
         a, b = self.span_s
         t0, t1 = max(t0, a), min(t1, b)
@@ -431,6 +444,8 @@ class GaitTrial:
             Method, width, the window's data range and the blend's largest
             change per channel.
         """
+        from scipy.interpolate import CubicSpline
+
         a, b = self.span_s
         t0 = a if t0 is None else float(t0)
         t1 = b if t1 is None else float(t1)

@@ -32,8 +32,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.spatial.transform import Rotation
 
 from hipdyn.errors import GaitError
 from hipdyn.gait.csv_writer import write_text_atomic
@@ -378,6 +376,8 @@ def _on(st: Storage, values: np.ndarray, t: np.ndarray) -> np.ndarray:
     """``values`` sampled at ``st``'s times, interpolated at times ``t`` (cubic)."""
     if t.size == st.time_s.size and np.array_equal(t, st.time_s):
         return values
+    from scipy.interpolate import CubicSpline  # imported where used: ~0.5 s at start-up
+
     return CubicSpline(st.time_s, values)(t)
 
 
@@ -429,6 +429,8 @@ def read_opensim_trial(angles_path: str | os.PathLike,
         pelvis = _on(ang, _angle_columns(ang, PELVIS_COORDINATES,
                                          "pelvis orientation, needed to rotate the ground-frame"
                                          " hip force into the pelvis frame"), t)
+        from scipy.spatial.transform import Rotation
+
         force = Rotation.from_euler(EULER_SEQUENCE, pelvis).inv().apply(force)
         frame = "pelvis"
     if side == "l":

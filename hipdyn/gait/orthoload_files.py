@@ -42,7 +42,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from hipdyn.errors import GaitError
 from hipdyn.gait.cycle import STANDARD_GRAVITY_M_PER_S2, GaitCycle, GaitTrial
@@ -481,6 +480,8 @@ def pair_with_angles(loads: OrthoLoadCycle, motion: GaitCycle, motion_label: str
     n = max(1000, loads.phase.size, motion.time_s.size)
     phase = np.arange(n) / n
     # periodic cubic through the load samples (the 100 % row was dropped for the 0 % one)
+    from scipy.interpolate import CubicSpline  # imported where used: ~0.5 s at start-up
+
     spline = CubicSpline(np.r_[loads.phase, 1.0], np.vstack([loads.force_N, loads.force_N[:1]]),
                          bc_type="periodic")
     force = spline(phase)

@@ -44,8 +44,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import CubicSpline
-from scipy.signal import find_peaks
 
 from hipdyn.errors import GaitError
 from hipdyn.gait.cycle import BLEND_FRACTION, MAX_CYCLE_SAMPLES, GaitCycle, GaitTrial
@@ -122,6 +120,8 @@ class StrideSet:
 
     def ensemble(self, n: int | None = None) -> np.ndarray:
         """Every stride on the phase grid ``i / n``, shape (strides, n, 6) (rad, N)."""
+        from scipy.interpolate import CubicSpline
+
         n = self.phase_samples() if n is None else n
         phase = np.arange(n) / n
         spline = CubicSpline(self.trial.time_s, self.trial._values())
@@ -140,6 +140,8 @@ class StrideSet:
             Standard deviation over strides at each phase (rad, N); zeros for a
             single stride.
         """
+        from scipy.interpolate import CubicSpline
+
         if len(self) < 1:
             raise GaitError(f"{self.trial.name}: no complete stride ({self.detected_by})")
         n = self.phase_samples()
@@ -184,6 +186,9 @@ class StrideSet:
 
 def flexion_maxima(trial: GaitTrial, min_stride_s: float = MIN_STRIDE_S) -> np.ndarray:
     """Times [s] of the late-swing hip flexion maxima that mark strides (module docstring)."""
+    from scipy.interpolate import CubicSpline
+    from scipy.signal import find_peaks
+
     t, flex = trial.time_s, np.rad2deg(trial.angles_rad[:, 0])
     step = float(np.median(np.diff(t)))
     # a uniform grid, so that distances and prominences mean the same along the trial
