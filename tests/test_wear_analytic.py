@@ -153,13 +153,15 @@ def test_head_track_lies_on_the_flexion_arc_with_the_swept_ellipsoid_profile(run
 
 
 @pytest.mark.slow
-def test_head_centre_velocity_enters_the_slip(tmp_path):
+@pytest.mark.parametrize("pressure", ["hertz", "solved"])
+def test_head_centre_velocity_enters_the_slip(tmp_path, pressure):
     """Load swinging by φ = B sin(2πt) while the femur flexes by A sin(2πt): the head
     centre moves at (c + δ)φ̇ against the surface's R θ̇, so the slip of the contact
     point is |R A − (c + δ) B|·2π|cos 2πt| and the sliding distance per cycle
-    4|R A − (c + δ) B| (not 4 (R A + (c + δ) B))."""
+    4|R A − (c + δ) B| (not 4 (R A + (c + δ) B)).  On both wear paths: the kernel's
+    Archard (Hertz patch) and the solved pressure's own per-node slip."""
     force = 1000.0
-    case = base_case()
+    case = base_case(pressure=pressure)
     _, _, delta = hertz_closed_form(case, force)
     g = case.geometry
     amp = 0.005                                   # R A = 70 µm
