@@ -13,6 +13,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from hipdyn.atomic import TEMPORARY_NAME
 from hipdyn.errors import NonPhysicalStateError
 from hipdyn.gait import iso14242_1
 from hipdyn.params import Case
@@ -113,7 +114,7 @@ def test_sigkill_then_resume_gives_the_same_summary(case_file, reference, tmp_pa
 def _check_complete_files(out: Path) -> None:
     """Every result file that exists is whole."""
     for path in out.iterdir():
-        if path.name.startswith(".") and ".tmp" in path.name:
+        if TEMPORARY_NAME.match(path.name):
             continue  # an unfinished temporary is never a result file
         if path.suffix == ".json":
             json.loads(path.read_text())
