@@ -34,6 +34,10 @@ COLORBAR_COLUMNS = slice(int(0.68 * SIZE[0]), SIZE[0])
 
 pytestmark = [
     pytest.mark.browser,
+    # one xdist worker runs them all (addopts: --dist loadgroup): the leftover-browser check
+    # counts every Chromium process of the machine, so a browser of a test on the other
+    # worker would read as this test's leftover
+    pytest.mark.xdist_group("chromium"),
     pytest.mark.skipif(not os.path.exists(CHROMIUM),
                        reason=f"{CHROMIUM} not installed (apt-get install -y chromium)"),
 ]
