@@ -16,11 +16,11 @@ import numpy as np
 
 from hipdyn.couples import COUPLES, gravimetric_wear, liner_warnings
 from hipdyn.impingement import impingement_summary
-from hipdyn.layout import TIMESERIES_COLUMNS
 from hipdyn.lubrication import add_film_columns, lubrication_summary
 from hipdyn.mesh import cup_axis
 from hipdyn.microseparation import edge_loading_summary
 from hipdyn.params import Case
+from hipdyn.simulate import timeseries_frame
 from hipdyn.tribology import tribology_summary
 from hipdyn.units import CYCLES_PER_MC, M3_TO_MM3, M_TO_UM
 from hipdyn.vibration import vibration_summary
@@ -33,7 +33,7 @@ TRACK_SMOOTHING_S = 10e-3
 
 __all__ = ["PROVIDERS", "RunOutcome", "build_summary", "case_warnings", "history_row",
            "run_timeseries", "stack_rows",
-           "timeseries_frame", "track_metrics"]
+           "tagged_timeseries_frame", "track_metrics"]
 
 
 @dataclass
@@ -261,14 +261,12 @@ def run_timeseries(first_rows, last: list, tag: int, case: Case, gait):
     rows = stack_rows(last, tag)
     if first_rows is not None and tag > 1:
         rows = np.vstack([first_rows, rows])
-    return timeseries_frame(rows, case, gait)
+    return tagged_timeseries_frame(rows, case, gait)
 
 
-def timeseries_frame(rows: np.ndarray, case: Case, gait):
+def tagged_timeseries_frame(rows: np.ndarray, case: Case, gait):
     """timeseries.parquet's table: (update, cycle) then the kernel's columns and the film's."""
-    import pandas as pd
-
-    frame = pd.DataFrame(rows[:, 2:], columns=list(TIMESERIES_COLUMNS))
+    frame = timeseries_frame(rows[:, 2:])
     frame.insert(0, "cycle", rows[:, 1].astype(np.int64))
     frame.insert(0, "update", rows[:, 0].astype(np.int64))
     return add_film_columns(frame, case, gait)
