@@ -207,10 +207,15 @@ def test_guards_speak():
 
 
 @pytest.mark.slow
-def test_solved_schedule_resumes_exactly(tmp_path, iso_gait, monkeypatch):
+@pytest.mark.parametrize("schedule_keys", [
+    {"update_interval_Mc": 0.6, "dynamics_interval_Mc": 0.1},                   # adaptive ΔN
+    {"update_interval_Mc": 0.1, "dynamics_interval_Mc": 0.2, "adaptive_interval": False},
+], ids=["adaptive", "fixed-interval"])
+def test_solved_schedule_resumes_exactly(tmp_path, iso_gait, monkeypatch, schedule_keys):
     """Killed during any update, a solved run has checkpointed the update before (a kill
     loses at most one update), and resumed it ends with every number of the whole run,
-    also when the update it resumes at reuses the last dynamics' kinematics."""
+    also when the update it resumes at reuses the last dynamics' kinematics; with the
+    adaptive ΔN and with the user's fixed one."""
     import pandas as pd
 
     from hipdyn.runner import run_case
@@ -218,8 +223,7 @@ def test_solved_schedule_resumes_exactly(tmp_path, iso_gait, monkeypatch):
 
     case = Case().replace(friction={"law": "none"}, run={"mode": "quasistatic"},
                           wear={"pressure": "solved", "mesh_level": 4, "contact_grid_cells": 24,
-                                "solve_every_rows": 10, "horizon_Mc": 0.6,
-                                "update_interval_Mc": 0.6, "dynamics_interval_Mc": 0.1})
+                                "solve_every_rows": 10, "horizon_Mc": 0.6, **schedule_keys})
     whole = run_case(case, iso_gait, tmp_path / "whole")
     history = pd.read_csv(tmp_path / "whole" / "wear_history.csv")
     assert whole["geometry_updates"] >= 4

@@ -196,3 +196,26 @@ def test_each_couple(name, tmp_path, iso_gait):
         assert s["volumetric_wear_cup_mm3_per_Mc"] == pytest.approx(k_cup * work * 1e15,
                                                                     rel=0.2, abs=0)
         assert "Hertz" in s["warnings"][0]
+
+
+@pytest.mark.slow
+def test_archard_identity_holds_on_the_solved_path_too(small_case, iso_gait, tmp_path):
+    """The same identity on the other wear path: the pressure solved on the gap, mapped to
+    the nodes and deposited with each node's slip, wears V = k Σ F_N |v_T| Δt per cycle
+    (quasi-static, unworn: the first update), as the kernel's Archard does above."""
+    case = small_case.replace(run={"mode": "quasistatic"},
+                              wear={"pressure": "solved", "horizon_Mc": 0.05,
+                                    "update_interval_Mc": 0.05, "adaptive_interval": False})
+    run_case(case, iso_gait, tmp_path / "solved")
+    res = load_results(tmp_path / "solved")
+    ts = res.timeseries[res.timeseries["update"] == 1]
+    dt = np.diff(ts.time_s.to_numpy()).mean()
+    work = (ts.contact_force_N * ts.slip_speed_mm_s * 1e-3).sum() * dt
+    k = case.material.wear_factor_m2_per_N
+    import pandas as pd
+
+    first = pd.read_csv(tmp_path / "solved" / "wear_history.csv").iloc[0]
+    # nodes off the patch centre slide by R θ̇ ẑ×(u − n) more: ~(a/R)² ≈ 1 % for CoC
+    for surface in ("cup", "head"):
+        assert first[f"volumetric_rate_{surface}_mm3_per_Mc"] == pytest.approx(
+            k * work * 1e6 * 1e9, rel=0.02, abs=0), surface
