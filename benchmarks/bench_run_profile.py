@@ -51,7 +51,7 @@ PARTS = (
     ("dynamics (integrate_head)", "hipdyn.dynamics.stepper", "integrate_head"),
     ("dynamics set-up (Simulation, kernels from cache)", "hipdyn.simulate",
      "Simulation.__init__"),
-    ("coal check of the worn cup", "hipdyn.guards", "geometry_check"),
+    ("coal check of the worn cup", "hipdyn.wear.guards", "geometry_check"),
     ("wear-field files", "hipdyn.resultdir", "ResultDir.write_wear_field"),
     ("checkpoints", "hipdyn.resultdir", "ResultDir.write_checkpoint"),
     ("run's end (_finish)", "hipdyn.runner", "CaseRunner._finish"),

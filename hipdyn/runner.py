@@ -22,7 +22,6 @@ import numpy as np
 from hipdyn.checkpoint import RunState, checkpoint_arrays, read_checkpoint, restore_state
 from hipdyn.errors import HipdynError, IntegrationError, ResultsError
 from hipdyn.gait.cycle import GaitCycle
-from hipdyn.guards import NO_GEOMETRY_CHECK, add_warnings, geometry_check, guard_warnings
 from hipdyn.metrics import (
     RunOutcome,
     build_summary,
@@ -43,6 +42,7 @@ from hipdyn.results import (
 from hipdyn.run_inputs import check_resumable, check_run_inputs, gait_warnings, with_saved_gait
 from hipdyn.simulate import CycleResult, Simulation
 from hipdyn.units import CYCLES_PER_MC
+from hipdyn.wear.guards import NO_GEOMETRY_CHECK, add_warnings, geometry_check, guard_warnings
 from hipdyn.wear.schedule import fixed_updates, schedule_for
 from hipdyn.wear.surface import WornSurface, surfaces_for
 
@@ -135,7 +135,8 @@ class CaseRunner:
                 f"the wear schedule stalled at {st.mc_done:.6g} of {case.wear.horizon_Mc:g} "
                 f"Mc after {st.update} updates (next interval {step.interval_Mc:.3g} Mc); "
                 "raise wear.update_interval_Mc or shorten wear.horizon_Mc")
-        if measured is not None:
+        if measured is not None and sched.measured is measured:
+            # the cycles the wear came from (a schedule may discard a blown-up re-run)
             st.measured, st.schedule["measured_update"] = measured, st.update + 1
         if st.first_rows is None:
             st.first_rows = stack_rows(st.measured, st.update + 1)

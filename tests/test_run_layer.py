@@ -143,3 +143,54 @@ def test_checkpoint_round_trip_keeps_measured_cycles_and_schedule_state(tmp_path
     for a, b in zip(back.measured, cycles, strict=True):
         np.testing.assert_array_equal(a.rows, b.rows)
         assert a.stats == b.stats and a.counters == b.counters
+
+
+def test_broken_dynamics_names_each_guard():
+    from hipdyn.gait import iso14242_1
+    from hipdyn.layout import TIMESERIES_COLUMNS
+    from hipdyn.wear.guards import broken_dynamics
+
+    gait = iso14242_1()
+    col = {name: i for i, name in enumerate(TIMESERIES_COLUMNS)}
+    rows = np.zeros((5, len(TIMESERIES_COLUMNS)))
+    rows[:, col["time_s"]] = np.arange(5) * 1e-3
+    rows[:, col["load_y_N"]] = -2500.0
+    rows[:, col["contact_force_N"]] = [0.0, 2500.0, 2500.0, 2500.0, 2500.0]  # starts short
+    good = CycleResult(rows=rows, stats={"peak_contact_force_N": 2600.0},
+                       counters={"rhs_evaluations": 1000}, wall_time_s=0.0)
+    assert broken_dynamics([good], gait, 900) == ""
+    spike = CycleResult(rows=rows, stats={"peak_contact_force_N": 10_600.0},
+                        counters={"rhs_evaluations": 1000}, wall_time_s=0.0)
+    assert "peak contact force 10600 N" in broken_dynamics([spike], gait, None)
+    lost = rows.copy()
+    lost[3, col["contact_force_N"]] = 0.0
+    gone = CycleResult(rows=lost, stats={"peak_contact_force_N": 2600.0},
+                       counters={"rhs_evaluations": 1000}, wall_time_s=0.0)
+    assert "lost contact during stance (t = 0.003 s" in broken_dynamics([gone], gait, None)
+    assert "6.9× the previous" in broken_dynamics([good], gait, 145)
+
+
+def test_a_solved_schedule_never_wears_from_a_blown_up_rerun(iso_gait):
+    """A re-run of the dynamics that breaks a guard is discarded: the update's wear is solved
+    along the last trusted kinematics (exactly what a reuse gives), and the summary says so."""
+    from hipdyn.simulate import Simulation
+    from hipdyn.wear.schedule import SolvedSchedule
+    from hipdyn.wear.surface import surfaces_for
+
+    case = Case().replace(friction={"law": "none"}, run={"mode": "quasistatic"},
+                          wear={"pressure": "solved", "mesh_level": 4, "contact_grid_cells": 24,
+                                "solve_every_rows": 10, "horizon_Mc": 1.0})
+    head, cup = surfaces_for(case)
+    sched = SolvedSchedule(case, iso_gait, head, cup)
+    good = [Simulation(case, iso_gait, head, cup).run_cycle_quasistatic()]
+    first = sched.step(good, 0.0)
+    reused = sched.step(None, 0.1)
+    blown = [CycleResult(rows=good[0].rows, stats={**good[0].stats,
+                                                   "peak_contact_force_N": 30_000.0},
+                         counters=good[0].counters, wall_time_s=0.0)]
+    step = sched.step(blown, 0.2)
+    assert sched.measured is good and sched.rejected == 1
+    np.testing.assert_array_equal(step.inc_cup_m, reused.inc_cup_m)
+    assert first.inc_cup_m.any()
+    kinds = [k for k, _ in sched.pending]
+    assert "broken dynamics" in kinds

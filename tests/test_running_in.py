@@ -187,8 +187,8 @@ def test_guards_speak():
     from types import SimpleNamespace
 
     from hipdyn.gait import iso14242_1
-    from hipdyn.guards import add_warnings, guard_warnings, rim_overlap_warning
     from hipdyn.simulate import Simulation
+    from hipdyn.wear.guards import add_warnings, guard_warnings, rim_overlap_warning
 
     gait = iso14242_1()
     case = Case().replace(friction={"law": "none"})

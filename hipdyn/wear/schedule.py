@@ -42,6 +42,7 @@ import numpy as np
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.params import Case
 from hipdyn.wear.calibrated import build_table, worn_table
+from hipdyn.wear.guards import broken_dynamics
 from hipdyn.wear.solved import CycleKinematics, SolvedWear
 from hipdyn.wear.stability import WearUpdater
 from hipdyn.wear.surface import WornSurface
@@ -191,6 +192,10 @@ class SolvedSchedule:
         self.tables_built = 0
         self.table_build_s = 0.0
         self.pending: list[tuple[str, str]] = []
+        #: re-runs of the dynamics whose cycles broke a guard (discarded), and the RHS count of
+        #: the last trusted one
+        self.rejected = 0
+        self._last_rhs: int | None = None
 
     def done(self, mc_done: float, update: int) -> bool:
         return mc_done >= self.case.wear.horizon_Mc - HORIZON_SLACK_MC
@@ -224,7 +229,20 @@ class SolvedSchedule:
 
         ``measured``: freshly simulated measured cycles, or None to reuse the last ones.
         """
+        if measured is not None and self.measured is not None:
+            why = broken_dynamics(measured, self.gait, self._last_rhs)
+            if why:
+                # never wear from a blown-up cycle: the last trusted kinematics stand in (the
+                # argument that lets the schedule reuse them between re-runs: wear moves the
+                # head-centre path by the wear depth only)
+                self.rejected += 1
+                self.pending.append(("broken dynamics", (
+                    f"at {mc_done:.4g} Mc the re-run of the dynamics broke a physical guard "
+                    f"({why}); its cycles were discarded and the wear solved along the last "
+                    f"trusted kinematics (of {self.last_dynamics_Mc:.4g} Mc)")))
+                measured = None
         if measured is not None:
+            self._last_rhs = sum(m.counters["rhs_evaluations"] for m in measured)
             self.measured = measured
             self.kinematics = [CycleKinematics.from_rows(m.rows, self.gait) for m in measured]
             self.last_dynamics_Mc = mc_done
@@ -302,7 +320,8 @@ class SolvedSchedule:
                 "running_in_cycles": sched.running_in_cycles,
                 "half_width_m": self.solver.half_width,
                 "rim_worn_length_m": self.solver.rim_worn_length_m,
-                "last_dynamics_Mc": self.last_dynamics_Mc,
+                "last_dynamics_Mc": self.last_dynamics_Mc, "last_rhs": self._last_rhs,
+                "rejected": self.rejected,
                 "tables_built": self.tables_built, "table_build_s": self.table_build_s}
 
     def restore(self, state: dict, measured: list) -> None:
@@ -314,6 +333,8 @@ class SolvedSchedule:
         self.solver.half_width = float(state["half_width_m"])
         self.solver.rim_worn_length_m = float(state["rim_worn_length_m"])
         self.last_dynamics_Mc = state["last_dynamics_Mc"]
+        self._last_rhs = state.get("last_rhs")
+        self.rejected = int(state.get("rejected", 0))
         self.tables_built = int(state.get("tables_built", 0))
         self.table_build_s = float(state.get("table_build_s", 0.0))
         self.measured = measured

@@ -17,6 +17,11 @@ SLIDING_TOLERANCE = 0.05
 PEAK_FORCE_FACTOR = 1.2
 #: coal's rim overlap beyond the contact-centre penetration that is worth a warning [m]
 RIM_OVERLAP_LIMIT_M = 0.5e-6
+#: a re-run of the dynamics taking this many times the previous one's RHS evaluations has
+#: left the regime it was in (the friction-driven vibration of a worn cup blowing up)
+RHS_GROWTH_LIMIT = 5.0
+#: stance: the hip load above this fraction of its peak; the head must stay in contact there
+STANCE_LOAD_FRACTION = 0.5
 
 
 def add_warnings(warnings: list[str], found: list[tuple[str, str]]) -> None:
@@ -91,3 +96,41 @@ def geometry_check(case, cup, centre_m: np.ndarray, update: int, warnings: list[
 #: the columns of :func:`geometry_check` when coal is skipped on an update
 NO_GEOMETRY_CHECK = {"coal_max_overlap_um": np.nan, "analytic_cup_penetration_um": np.nan,
                      "cup_mesh_sag_um": np.nan, "rim_overlap_um": np.nan}
+
+
+def broken_dynamics(measured: list, gait: GaitCycle, previous_rhs: int | None) -> str:
+    """Why an update's simulated cycles cannot be trusted for wear, or "" when they can.
+
+    Three physical guards, any one failing:
+
+    * a peak contact force above :data:`PEAK_FORCE_FACTOR` × the peak load (an impact or
+      a contact law inconsistent with the worn geometry: the blown-up friction dynamics
+      of a worn cup reached 5–23 kN under a 3 kN load);
+    * loss of contact during stance (after the head first touches the cup in the cycle, a
+      time-series row with the load above :data:`STANCE_LOAD_FRACTION` of its peak and no
+      contact force);
+    * more than :data:`RHS_GROWTH_LIMIT` × the RHS evaluations of the previous re-run.
+    """
+    from hipdyn.layout import TIMESERIES_COLUMNS
+
+    col = {name: i for i, name in enumerate(TIMESERIES_COLUMNS)}
+    peak_load = gait.peak_force_N()
+    peak = max(m.stats["peak_contact_force_N"] for m in measured)
+    if peak > PEAK_FORCE_FACTOR * peak_load:
+        return (f"peak contact force {peak:.0f} N, more than {PEAK_FORCE_FACTOR}× the peak "
+                f"load {peak_load:.0f} N")
+    for m in measured:
+        load = np.linalg.norm(m.rows[:, [col["load_x_N"], col["load_y_N"], col["load_z_N"]]],
+                              axis=1)
+        force = m.rows[:, col["contact_force_N"]]
+        touched = np.maximum.accumulate(force > 0.0)  # a cycle may start short of the wall
+        lost = touched & (load > STANCE_LOAD_FRACTION * peak_load) & (force <= 0.0)
+        if np.any(lost):
+            t = float(m.rows[np.argmax(lost), col["time_s"]])
+            return (f"the head lost contact during stance (t = {t:.3f} s, load "
+                    f"{load[np.argmax(lost)]:.0f} N)")
+    rhs = sum(m.counters["rhs_evaluations"] for m in measured)
+    if previous_rhs and rhs > RHS_GROWTH_LIMIT * previous_rhs:
+        return (f"{rhs:,} right-hand-side evaluations, {rhs / previous_rhs:.1f}× the previous "
+                "re-run of the dynamics")
+    return ""
