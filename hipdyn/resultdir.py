@@ -210,12 +210,6 @@ class ResultDir:
         self._lock: DirectoryLock | None = None
         self.manifest: Manifest | None = None
 
-    def __truediv__(self, name: str) -> Path:
-        return self.path / name
-
-    def __str__(self) -> str:
-        return str(self.path)
-
     # -- opening ------------------------------------------------------------------------
 
     def open_new(self, *, force: bool = False) -> ResultDir:
