@@ -103,8 +103,6 @@ def fixed_updates(case: Case) -> int:
 class FixedSchedule:
     """Fixed ΔN = ``wear.update_interval_Mc``; the kernel's Archard increments."""
 
-    kernel_wear = True
-
     def __init__(self, case: Case, head: WornSurface, cup: WornSurface):
         w = case.wear
         self.case = case
