@@ -6,12 +6,9 @@ import math
 import sys
 import time
 
-__all__ = ["Progress", "update_text"]
+from hipdyn.results import update_text
 
-
-def update_text(update: int, n_updates: int | None) -> str:
-    """"update 3 of 17", or "update 3" when ΔN is chosen as the run goes."""
-    return f"update {update} of {n_updates}" if n_updates else f"update {update}"
+__all__ = ["Progress"]
 
 
 class Progress:

@@ -51,6 +51,11 @@ def wear_field_file(surface: str) -> str:
     return f"wear_{surface}.npz"
 
 
+def update_text(update, n_updates: int | None) -> str:
+    """"update 3 of 17", or "update 3" when ΔN is chosen as the run goes."""
+    return f"update {update} of {n_updates}" if n_updates else f"update {update}"
+
+
 def jsonable(value):
     """``value`` with numpy arrays and scalars turned into JSON's types."""
     if isinstance(value, dict):
@@ -211,9 +216,7 @@ def load_wear_field(path: str | Path) -> WearField:
 def check_complete(path: Path, state: dict) -> None:
     """Refuse a directory whose run is still going, was interrupted or failed."""
     word = state.get("state")
-    # "after update 3 of 17", or "after update 3" when ΔN is chosen as the run goes
-    where = f"after update {state.get('update', '?')}" + (
-        f" of {state['updates']}" if state.get("updates") else "")
+    where = "after " + update_text(state.get("update", "?"), state.get("updates"))
     if word == STATE_RUNNING:
         if is_locked(path):
             holder = holder_text(path / LOCK_FILE)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import tomllib
 
 import numpy as np
@@ -19,6 +18,7 @@ from hipdyn.results import (
     STATE_COMPLETE,
     read_state,
 )
+from hipdyn.wear.schedule import fixed_updates
 
 #: gait cycle durations accepted by a run [s]: walking is ~1 s, simulators run 0.5–2 s
 PERIOD_RANGE_S = (0.1, 60.0)
@@ -73,7 +73,7 @@ def check_run_inputs(case: Case, gait: GaitCycle) -> None:
                         f"(patients walk 1–2 Mc a year; hipdyn predicts at most "
                         f"{MAX_HORIZON_MC:g} Mc); give the horizon in millions of cycles, "
                         "e.g. wear.horizon_Mc = 20 for about 10–20 years")
-    updates = max(1, math.ceil(w.horizon_Mc / w.update_interval_Mc - 1e-9)) if w.enabled else 1
+    updates = fixed_updates(case)
     total = updates * (case.run.cycles + (w.warmup_cycles if w.enabled else 0))
     if total > MAX_TOTAL_CYCLES:
         raise CaseError(f"{updates} geometry updates × {case.run.cycles + w.warmup_cycles} "

@@ -82,8 +82,7 @@ class CaseRunner:
         self.out = self.dir.path
         self.force = force
         self.head, self.cup = surfaces if surfaces is not None else surfaces_for(self.case)
-        self.schedule = schedule_for(self.case, gait, self.head, self.cup)
-        s = self.schedule
+        self.schedule = s = schedule_for(self.case, gait, self.head, self.cup)
         self.progress = Progress(progress, self.out, self.case.wear, s.n_updates,
                                  s.warmup_cycles + s.measured_cycles)
         self._snapshot_stride = math.ceil(fixed_updates(self.case) / VTK_MAX_SNAPSHOTS)
@@ -183,9 +182,10 @@ class CaseRunner:
 
     def _history_row(self, st: RunState, step) -> dict:
         row = history_row(self.case.material, self.head, self.cup, step, st)
-        # one warning per kind, from the first update it appears in
-        add_warnings(st.warnings, guard_warnings(st.measured, self.gait,
-                                                 self.case.geometry.head_radius_m, st.update))
+        # one warning per kind; reused cycles were checked in the update that simulated them
+        if st.schedule.get("measured_update", st.update) == st.update:
+            add_warnings(st.warnings, guard_warnings(
+                st.measured, self.gait, self.case.geometry.head_radius_m, st.update))
         row.update(self.schedule.history_fields())
         add_warnings(st.warnings, self.schedule.pending)
         return row

@@ -32,11 +32,18 @@ def add_warnings(warnings: list[str], found: list[tuple[str, str]]) -> None:
             warnings.append(f"{tag} {text}")
 
 
+def peak_force_excess(measured: list, gait: GaitCycle) -> tuple[float, float] | None:
+    """(peak contact force, peak load) [N] when the force exceeds :data:`PEAK_FORCE_FACTOR`
+    × the load, else None."""
+    peak_load = gait.peak_force_N()
+    peak = max(m.stats["peak_contact_force_N"] for m in measured)
+    return (peak, peak_load) if peak > PEAK_FORCE_FACTOR * peak_load else None
+
+
 def guard_warnings(measured: list, gait: GaitCycle, head_radius_m: float,
                    update: int) -> list[tuple[str, str]]:
     """Speaking guards on one update's measured cycles: sliding and peak force."""
     out = []
-    peak_load = gait.peak_force_N()
     for m in measured:
         kin = CycleKinematics.from_rows(m.rows, gait)
         s_kin = kin.kinematic_sliding_m(head_radius_m)
@@ -48,8 +55,9 @@ def guard_warnings(measured: list, gait: GaitCycle, head_radius_m: float,
                        f"(more than {SLIDING_TOLERANCE:.0%} apart): the head centre vibrates "
                        "or the contact point jumps; wear from this cycle is suspect"))
             break
-    peak = max(m.stats["peak_contact_force_N"] for m in measured)
-    if peak > PEAK_FORCE_FACTOR * peak_load:
+    excess = peak_force_excess(measured, gait)
+    if excess:
+        peak, peak_load = excess
         out.append(("peak force", f"update {update}: peak contact force {peak:.0f} N exceeds "
                    f"{PEAK_FORCE_FACTOR}× the peak load {peak_load:.0f} N: impacts or a "
                    "contact law inconsistent with the worn geometry"))
@@ -114,11 +122,11 @@ def broken_dynamics(measured: list, gait: GaitCycle, previous_rhs: int | None) -
     from hipdyn.layout import TIMESERIES_COLUMNS
 
     col = {name: i for i, name in enumerate(TIMESERIES_COLUMNS)}
+    excess = peak_force_excess(measured, gait)
+    if excess:
+        return (f"peak contact force {excess[0]:.0f} N, more than {PEAK_FORCE_FACTOR}× the "
+                f"peak load {excess[1]:.0f} N")
     peak_load = gait.peak_force_N()
-    peak = max(m.stats["peak_contact_force_N"] for m in measured)
-    if peak > PEAK_FORCE_FACTOR * peak_load:
-        return (f"peak contact force {peak:.0f} N, more than {PEAK_FORCE_FACTOR}× the peak "
-                f"load {peak_load:.0f} N")
     for m in measured:
         load = np.linalg.norm(m.rows[:, [col["load_x_N"], col["load_y_N"], col["load_z_N"]]],
                               axis=1)

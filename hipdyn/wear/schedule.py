@@ -241,8 +241,7 @@ class SolvedSchedule:
                 measured = None
         if measured is not None:
             self._last_rhs = sum(m.counters["rhs_evaluations"] for m in measured)
-            self.measured = measured
-            self.kinematics = [CycleKinematics.from_rows(m.rows, self.gait) for m in measured]
+            self._take(measured)
             self.last_dynamics_Mc = mc_done
             self.refreshed = True
         dh_head = dh_cup = None
@@ -335,6 +334,10 @@ class SolvedSchedule:
         self.rejected = int(state.get("rejected", 0))
         self.tables_built = int(state.get("tables_built", 0))
         self.table_build_s = float(state.get("table_build_s", 0.0))
+        self._take(measured)
+
+    def _take(self, measured: list) -> None:
+        """The measured cycles whose kinematics the pressure is solved along."""
         self.measured = measured
         self.kinematics = [CycleKinematics.from_rows(m.rows, self.gait) for m in measured]
 
