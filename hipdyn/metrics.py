@@ -128,9 +128,12 @@ def edge_loading(o: RunOutcome, s: dict):
 def tracks(o: RunOutcome, s: dict):
     """Contact tracks, the patch's margin to the rim, and the edge-loading time share."""
     out = track_metrics(o.last_frame, o.case)
-    # edge loading: the head centre on the rim edge, or the sphere's patch over the rim
-    out["edge_loading_time_fraction"] = (s["rim_contact_time_fraction"]
-                                         + out.pop("patch_over_rim_fraction", 0.0))
+    # edge loading: the head centre on the rim edge, or the sphere's patch over the rim.
+    # Both are counted on the last frame's rows (a union of disjoint rows, at most 1);
+    # the kernel's integrated rim time over all measured cycles is a floor, since it
+    # also counts rim contacts shorter than the output step.
+    out["edge_loading_time_fraction"] = max(s["rim_contact_time_fraction"],
+                                            out.pop("edge_loading_frame_fraction", 0.0))
     return out, []
 
 
@@ -326,5 +329,10 @@ def track_metrics(frame, case: Case) -> dict:
         patch = np.degrees(sphere["contact_radius_mm"].to_numpy() * 1e-3 / g.head_radius_m)
         margin = g.cup_half_angle_deg - from_axis - patch
         out["rim_margin_min_deg"] = float(np.min(margin))
-        out["patch_over_rim_fraction"] = float(np.count_nonzero(margin < 0) / len(frame))
+        # the share of the frame's rows with the head on the rim edge or the sphere's
+        # patch over the rim: the two sets are disjoint rows of one frame, so their
+        # union is a time share (the output rows are evenly spaced) and never above 1
+        on_rim = len(frame) - len(sphere)
+        out["edge_loading_frame_fraction"] = float(
+            (on_rim + np.count_nonzero(margin < 0)) / len(frame))
     return out

@@ -243,3 +243,37 @@ def test_a_failed_rerun_is_discarded_but_a_dislocation_ends_the_run(iso_gait, tm
     monkeypatch.setattr(CaseRunner, "_simulate", failing(IntegrationError))
     with pytest.raises(IntegrationError):
         run_case(case, iso_gait, tmp_path / "c")
+
+
+def test_edge_loading_fraction_is_the_union_of_rim_rows_and_patch_over_rim():
+    """Rows on the rim edge and sphere rows whose patch overhangs the rim are disjoint:
+    the edge-loading share is their union over the frame, never above 1, and never
+    below the kernel's integrated rim time (the old sum gave 0.9 and 1.2 here)."""
+    from types import SimpleNamespace
+
+    from hipdyn.mesh import cup_axis
+    from hipdyn.metrics import tracks
+
+    case = Case()
+    g = case.geometry
+    n = 100
+    axis = cup_axis(g.cup_inclination_deg, g.cup_anteversion_deg, g.cup_angle_convention)
+    # a direction 80° off the cup axis: a 0.25-rad (14.3°) patch overhangs the 90° rim
+    side = np.cross(axis, [1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    u = np.cos(np.radians(80)) * axis + np.sin(np.radians(80)) * side
+    rim = np.zeros(n)
+    rim[:40] = 1.0                   # 40 rows on the rim edge
+    radius = np.full(n, 1e-3)        # a small patch: no overhang ...
+    radius[40:70] = 0.25 * g.head_radius_m * 1e3   # ... but on 30 sphere rows
+    frame = {"time_s": np.arange(n) * 1e-3, "cycle": np.zeros(n), "rim_contact": rim,
+             "contact_radius_mm": radius}
+    for s in ("head", "cup"):
+        for i, a in enumerate("xyz"):
+            frame[f"contact_dir_{s}_{a}"] = np.full(n, u[i])
+    o = SimpleNamespace(last_frame=pd.DataFrame(frame), case=case)
+    out, _ = tracks(o, {"rim_contact_time_fraction": 0.6})
+    assert out["edge_loading_time_fraction"] == 0.7   # max(0.6, (40 + 30) / 100)
+    out, _ = tracks(o, {"rim_contact_time_fraction": 0.9})
+    assert out["edge_loading_time_fraction"] == 0.9
+    assert "edge_loading_frame_fraction" not in out

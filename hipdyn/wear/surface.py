@@ -25,6 +25,9 @@ if TYPE_CHECKING:
 
 #: latitude–longitude lookup resolution [deg]
 LOOKUP_RESOLUTION_DEG = 0.5
+#: least grid cells added on each side of a queried lookup window (else half its size),
+#: so that a spreading worn region re-queries the nearest nodes rarely
+LOOKUP_WINDOW_MARGIN = 12
 
 
 @dataclass
@@ -223,18 +226,51 @@ class WornSurface:
             j1 = min(int((lon_n.max() + pad_lon + np.pi) / step) + 1, n_lon)
         else:
             j0, j1 = 0, n_lon
-        lat = -np.pi / 2 + step * np.arange(i0, i1 + 1)
-        lon = -np.pi + step * np.arange(j0, j1 + 1)
-        la, lo = np.meshgrid(lat, lon, indexing="ij")
-        pts = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)], axis=-1)
-        # inverse-distance weights of the 3 nearest nodes: smooth and local
-        dist, idx = cKDTree(self.directions).query(pts.reshape(-1, 3), k=3)
-        w = 1.0 / np.maximum(dist, 1e-9) ** 2
-        vals = np.sum(w * depth[idx], axis=1) / np.sum(w, axis=1)
-        # beyond a cup's rim the nearest node is far away: no wear there
-        vals[dist[:, 0] > 2.0 * spacing] = 0.0
-        grid[i0:i1 + 1, j0:j1 + 1] = vals.reshape(la.shape)
+        idx, w, far = self._lookup_weights(i0, i1, j0, j1, spacing)
+        vals = np.sum(w * depth[idx], axis=-1)
+        vals[far] = 0.0
+        grid[i0:i1 + 1, j0:j1 + 1] = vals
         return grid
+
+    def _lookup_weights(self, i0: int, i1: int, j0: int, j1: int, spacing: float):
+        """The 3 nearest nodes of each grid point of rows i0..i1, columns j0..j1, their
+        normalised inverse-distance weights, and the points too far from any node.
+
+        They depend on the node directions only, not on the depth, so one window is
+        kept and sliced while the worn region stays inside it (a cup's wear spreads
+        slowly, and the nearest-node query was most of this lookup's cost).  A window
+        that outgrows it is queried with a margin, so growth re-queries rarely.
+        """
+        n_lat = round(180.0 / LOOKUP_RESOLUTION_DEG)
+        c = self._cells.get("lookup")
+        if c is None or not (c[0] <= i0 and i1 <= c[1] and c[2] <= j0 and j1 <= c[3]):
+            # a margin of half the window each side: a growing region re-queries a
+            # logarithmic number of times
+            mi = max(LOOKUP_WINDOW_MARGIN, (i1 - i0) // 2)
+            mj = max(LOOKUP_WINDOW_MARGIN, (j1 - j0) // 2)
+            a0, a1 = max(i0 - mi, 0), min(i1 + mi, n_lat)
+            b0, b1 = max(j0 - mj, 0), min(j1 + mj, 2 * n_lat)
+            step = np.pi / n_lat
+            la, lo = np.meshgrid(-np.pi / 2 + step * np.arange(a0, a1 + 1),
+                                 -np.pi + step * np.arange(b0, b1 + 1), indexing="ij")
+            pts = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)],
+                           axis=-1)
+            if "kdtree" not in self._cells:
+                self._cells["kdtree"] = cKDTree(self.directions)
+            # inverse-distance weights of the 3 nearest nodes: smooth and local
+            dist, idx = self._cells["kdtree"].query(pts.reshape(-1, 3), k=3)
+            w = 1.0 / np.maximum(dist, 1e-9) ** 2
+            w /= np.sum(w, axis=1, keepdims=True)
+            # beyond a cup's rim the nearest node is far away: no wear there
+            far = dist[:, 0] > 2.0 * spacing
+            shape = la.shape
+            c = (a0, a1, b0, b1, idx.reshape(*shape, 3), w.reshape(*shape, 3),
+                 far.reshape(shape))
+            self._cells["lookup"] = c
+        a0, _, b0, _, idx, w, far = c
+        rows = slice(i0 - a0, i1 - a0 + 1)
+        cols = slice(j0 - b0, j1 - b0 + 1)
+        return idx[rows, cols], w[rows, cols], far[rows, cols]
 
     def kernel_nodes(self, cell_level: int) -> SurfaceNodes:
         """This surface's nodes for the wear kernel, with a zeroed depth increment.
