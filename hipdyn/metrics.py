@@ -207,7 +207,14 @@ def penetration(o: RunOutcome, s: dict):
                     "creep is driven by the solved pressure only; with wear.pressure = "
                     f"'{o.case.wear_pressure}' it was not modelled (use wear.pressure = "
                     "\"solved\")"]
-    return penetration_fields(o.head, o.cup), []
+    out = penetration_fields(o.head, o.cup)
+    # the parts the history rows summed along the run (PenetrationSplit), not the final
+    # deepest node's own two depths
+    last = o.history[-1] if o.history else {}
+    for key in ("penetration_um", "penetration_wear_um", "penetration_creep_um"):
+        if key in last:
+            out[key] = last[key]
+    return out, []
 
 
 def tribology(o: RunOutcome, s: dict):

@@ -25,15 +25,16 @@ time is the deepest node's wear + creep then, plus the head's linear wear.  Held
 assume the geometry has settled by the end of the simulated horizon: the creep's
 relaxation of the pressure and the wear's conformity after that are not followed.
 
-**The split into creep and wear** follows the penetration as it grows (:func:`_split`):
-each rise of the penetration is shared between creep and wear as the two grow at the
-node that is deepest at the end of the rise, and the shares are summed from the end of
-the simulation on.  Both parts then only grow (neither mechanism recovers) and they sum
-to the total.  Reading both parts off the deepest node instead, as the history rows do,
-lets the creep part fall when the deepest point moves from a crept node to a more worn
-and less crept one: the linearly growing wear overtakes the slowing creep at another
-node (the 10-year projection of ``mop-uhmwpe`` at mesh level 6 fell from 0.245 mm of
-creep at 5 years to 0.226 mm at 10 that way).
+**The split into creep and wear** follows the penetration as it grows
+(:class:`hipdyn.wear.schedule.PenetrationSplit`, the same rule as the run's history
+rows): each rise of the penetration is shared between creep and wear as the two grow
+at the node that is deepest at the end of the rise, and the shares are summed through
+the simulated updates and on from the end of the simulation.  Both parts then only
+grow (neither mechanism recovers) and they sum to the total.  Reading both parts off
+the deepest node instead lets the creep part fall when the deepest point moves from a
+crept node to a more worn and less crept one: the linearly growing wear overtakes the
+slowing creep at another node (the 10-year projection of ``mop-uhmwpe`` at mesh level
+6 fell from 0.245 mm of creep at 5 years to 0.226 mm at 10 that way).
 
 **Steady rate**: ``(P(10 y) − P(0.25 y)) / 9.75 y``, the definition of the 10-year RSA
 study the issue compares with (bedding-in is then ``P(0.25 y)``).
@@ -47,6 +48,7 @@ import numpy as np
 
 from hipdyn.units import CYCLES_PER_MC
 from hipdyn.wear.creep import CREEP_LAWS
+from hipdyn.wear.schedule import PenetrationSplit
 
 __all__ = ["REPORT_YEARS", "WALKING_CYCLES_PER_YEAR", "Projection", "project",
            "summary_keys"]
@@ -195,21 +197,10 @@ def _split(fields, cycles_ahead: np.ndarray, creep0_m: float):
     creep are, and they sum to the penetration.
     """
     wear, creep, head_m = fields(0.0)
-    total = float((wear + creep).max(initial=0.0)) + head_m
-    creep_part = min(max(float(creep0_m), 0.0), total)
+    split = PenetrationSplit(wear, creep, head_m, creep0_m)
     out = np.empty((3, len(cycles_ahead)))
     for k, n in enumerate(cycles_ahead):
-        wear_n, creep_n, head_n = fields(float(n))
-        i = int(np.argmax(wear_n + creep_n))
-        total_n = float(wear_n[i] + creep_n[i]) + head_n
-        d_creep = max(float(creep_n[i] - creep[i]), 0.0)
-        d_wear = max(float(wear_n[i] - wear[i]) + head_n - head_m, 0.0)
-        rise = max(total_n - total, 0.0)
-        if d_creep + d_wear > 0.0:
-            creep_part += rise * d_creep / (d_creep + d_wear)
-        total = max(total_n, total)
-        out[:, k] = total, total - creep_part, creep_part
-        wear, creep, head_m = wear_n, creep_n, head_n
+        out[:, k] = split.advance(*fields(float(n)))
     return out
 
 

@@ -246,6 +246,34 @@ def test_penetration_split_sums_to_total():
         f["penetration_um"], 1e-12)
 
 
+def test_history_split_keeps_the_creep_part_when_the_deepest_node_changes():
+    """The history rows' split (PenetrationSplit through penetration_fields): node 3 is
+    deepest by creep at the first update, node 7 overtakes it by wear at the second.
+    Closed form: the creep part is c3 after the first, then c3 + ΔP Δc7/(Δc7 + Δw7);
+    the deepest node's own creep (the old reading) would fall from 30 to 12 µm."""
+    from hipdyn.wear.schedule import PenetrationSplit
+
+    head, cup = _surfaces()
+    n = len(cup.depth_m)
+    split = PenetrationSplit(cup.depth_m, cup.creep_depth_m, head.linear_m, 0.0)
+    w1, c1 = np.zeros(n), np.zeros(n)
+    w1[[3, 7]], c1[[3, 7]] = [10e-6, 20e-6], [30e-6, 10e-6]
+    cup.add_depth(w1)
+    cup.add_creep(c1)
+    f1 = penetration_fields(head, cup, split)
+    assert f1["penetration_um"] == approx_rel(40.0, 1e-9)
+    assert f1["penetration_creep_um"] == approx_rel(30.0, 1e-9)
+    w2, c2 = np.zeros(n), np.zeros(n)
+    w2[[3, 7]], c2[[3, 7]] = [1e-6, 28e-6], [0.0, 2e-6]   # node 7: 48 + 12 = 60 µm
+    cup.add_depth(w2)
+    cup.add_creep(c2)
+    f2 = penetration_fields(head, cup, split)
+    assert f2["penetration_um"] == approx_rel(60.0, 1e-9)
+    assert f2["penetration_creep_um"] == approx_rel(30.0 + 20.0 * 2.0 / 30.0, 1e-9)
+    assert f2["penetration_wear_um"] + f2["penetration_creep_um"] == approx_rel(60.0, 1e-12)
+    assert penetration_fields(head, cup)["penetration_creep_um"] == approx_rel(12.0, 1e-9)
+
+
 def test_creep_relaxes_the_solved_pressure(pe_case):
     """A crept liner is more conforming: the pressure solved on it at the peak load is lower,
     and the patch wider, than on the unworn one."""

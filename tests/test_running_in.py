@@ -222,7 +222,11 @@ def test_guards_speak():
 @pytest.mark.parametrize("schedule_keys", [
     {"update_interval_Mc": 0.6, "dynamics_interval_Mc": 0.1},                   # adaptive ΔN
     {"update_interval_Mc": 0.1, "dynamics_interval_Mc": 0.2, "adaptive_interval": False},
-], ids=["adaptive", "fixed-interval"])
+    # a creeping liner: the history's penetration split (PenetrationSplit) crosses the
+    # checkpoint too
+    {"update_interval_Mc": 0.05, "dynamics_interval_Mc": 0.1, "horizon_Mc": 0.2,
+     "couple": "mop-uhmwpe", "mode": "dynamic"},
+], ids=["adaptive", "fixed-interval", "creeping-liner"])
 def test_solved_schedule_resumes_exactly(tmp_path, iso_gait, monkeypatch, schedule_keys):
     """Killed during any update, a solved run has checkpointed the update before (a kill
     loses at most one update), and resumed it ends with every number of the whole run,
@@ -233,9 +237,13 @@ def test_solved_schedule_resumes_exactly(tmp_path, iso_gait, monkeypatch, schedu
     from hipdyn.runner import run_case
     from hipdyn.wear import schedule
 
-    case = Case().replace(friction={"law": "none"}, run={"mode": "quasistatic"},
+    keys = {"horizon_Mc": 0.6, **schedule_keys}
+    couple = keys.pop("couple", "coc-alumina")
+    mode = keys.pop("mode", "quasistatic")
+    case = Case().replace(friction={"law": "none"}, run={"mode": mode},
+                          material={"couple": couple},
                           wear={"pressure": "solved", "mesh_level": 4, "contact_grid_cells": 24,
-                                "solve_every_rows": 10, "horizon_Mc": 0.6, **schedule_keys})
+                                "solve_every_rows": 10, **keys})
     whole = run_case(case, iso_gait, tmp_path / "whole")
     history = pd.read_csv(tmp_path / "whole" / "wear_history.csv")
     assert whole["geometry_updates"] >= 4

@@ -56,8 +56,8 @@ TABLE_ROWS = 25
 #: a horizon is reached when less than this many Mc remain (floating-point sums of ΔN)
 HORIZON_SLACK_MC = 1e-9
 
-__all__ = ["TABLE_ROWS", "FixedSchedule", "SolvedSchedule", "Step", "WearSchedule",
-           "penetration_fields", "schedule_for"]
+__all__ = ["TABLE_ROWS", "FixedSchedule", "PenetrationSplit", "SolvedSchedule", "Step",
+           "WearSchedule", "penetration_fields", "schedule_for"]
 
 
 @dataclass
@@ -213,6 +213,10 @@ class SolvedSchedule:
         #: the liner's creep (None when it does not creep) and the stress of the last step
         self.creep = liner_creep(case, gait.period_s)
         self.creep_stress_Pa = None
+        #: the penetration's creep/wear split of the history rows, from the surfaces as
+        #: the run finds them (a protocol's later activity finds them worn and crept)
+        self._split = PenetrationSplit(cup.depth_m, cup.creep_depth_m, head.linear_m,
+                                       cup.penetration_m[1])
 
     def done(self, mc_done: float, update: int) -> bool:
         return mc_done >= self.case.wear.horizon_Mc - HORIZON_SLACK_MC
@@ -353,7 +357,7 @@ class SolvedSchedule:
             "dynamics_rerun": int(self.refreshed),
         }
         if self.creep is not None:
-            out.update(penetration_fields(self.solver.head, self.solver.cup))
+            out.update(penetration_fields(self.solver.head, self.solver.cup, self._split))
             out["creep_stress_max_MPa"] = float(self.creep_stress_Pa.max(initial=0.0)) * 1e-6
         self.refreshed = False
         return out
@@ -377,6 +381,8 @@ class SolvedSchedule:
                 "last_dynamics_Mc": self.last_dynamics_Mc, "last_rhs": self._last_rhs,
                 "rejected": self.rejected,
                 "tables_built": self.tables_built, "table_build_s": self.table_build_s,
+                "penetration_creep_part_m": self._split.creep_part_m,
+                "penetration_total_m": self._split.total_m,
                 # the placements the solver has moved towards equilibrium, and their Newton
                 # Jacobians (the table they came from is not kept)
                 "placements": [kin.normal.tolist() for kin in self.kinematics or ()],
@@ -400,6 +406,13 @@ class SolvedSchedule:
         self.rejected = int(state.get("rejected", 0))
         self.tables_built = int(state.get("tables_built", 0))
         self.table_build_s = float(state.get("table_build_s", 0.0))
+        # the checkpoint follows the update whose history row advanced the split: the
+        # surfaces restored with it are the split's last point
+        cup, head = self.solver.cup, self.solver.head
+        if "penetration_creep_part_m" in state:
+            self._split = PenetrationSplit(cup.depth_m, cup.creep_depth_m, head.linear_m,
+                                           float(state["penetration_creep_part_m"]))
+            self._split.total_m = max(self._split.total_m, float(state["penetration_total_m"]))
         self._take(measured)
         for kin, placed, jac in zip(self.kinematics, state.get("placements", ()),
                                     state.get("jacobians", ()), strict=False):
@@ -448,19 +461,68 @@ class SolvedSchedule:
                     new.step_scale[j], new.last_step[j] = old.step_scale[j], old.last_step[j]
 
 
-def penetration_fields(head: WornSurface, cup: WornSurface) -> dict:
+def penetration_fields(head: WornSurface, cup: WornSurface,
+                       split: PenetrationSplit | None = None) -> dict:
     """The head's penetration into the liner [µm], split into wear and creep (they sum to it).
 
     The penetration is where the cup's wear and creep together go deepest, plus the head's
     own linear wear (the head-centre displacement a radiostereometric study measures).
+    With ``split`` (a run's history) its parts are those the split has summed along the
+    run (:class:`PenetrationSplit`); without, the deepest node's own two depths.
     """
     wear_m, creep_m = cup.penetration_m
     wear_m += head.linear_m
+    if split is not None:
+        _, wear_m, creep_m = split.advance(cup.depth_m, cup.creep_depth_m, head.linear_m)
     return {"penetration_um": (wear_m + creep_m) * M_TO_UM,
             "penetration_wear_um": wear_m * M_TO_UM,
             "penetration_creep_um": creep_m * M_TO_UM,
             "creep_depth_cup_um": float(cup.creep_depth_m.max(initial=0.0)) * M_TO_UM,
             "creep_volume_cup_mm3": float(cup.creep_depth_m @ cup.areas_m2) * M3_TO_MM3}
+
+
+class PenetrationSplit:
+    """The creep and wear parts of a growing penetration, summed along its growth.
+
+    The penetration is ``max(cup wear + cup creep) + head wear``.  Reading both parts off
+    the deepest node lets the creep part fall when the deepest point moves from a crept
+    node to a more worn, less crept one (the wear, linear in cycles, overtakes the creep,
+    which slows).  Here each rise ``ΔP`` from one point to the next is shared in the
+    ratio of the creep and wear increments of the node deepest at the later point (the
+    head's wear counts as wear): both parts are then non-decreasing while every node's
+    wear and creep are, and they sum to the penetration.
+
+    Parameters
+    ----------
+    wear_m, creep_m : (n,) arrays
+        The cup's wear and creep depths [m] at the starting point (copied).
+    head_m : float
+        The head's linear wear [m] there.
+    creep_part_m : float
+        The creep part at the starting point [m] (clipped to the penetration).
+    """
+
+    def __init__(self, wear_m, creep_m, head_m: float = 0.0, creep_part_m: float = 0.0):
+        self.wear_m = np.array(wear_m, dtype=float)
+        self.creep_m = np.array(creep_m, dtype=float)
+        self.head_m = float(head_m)
+        self.total_m = float((self.wear_m + self.creep_m).max(initial=0.0)) + self.head_m
+        self.creep_part_m = min(max(float(creep_part_m), 0.0), self.total_m)
+
+    def advance(self, wear_m, creep_m, head_m: float) -> tuple[float, float, float]:
+        """Move to the next point; returns its (penetration, wear part, creep part) [m]."""
+        i = int(np.argmax(wear_m + creep_m)) if len(wear_m) else 0
+        total = (float(wear_m[i] + creep_m[i]) if len(wear_m) else 0.0) + head_m
+        d_creep = max(float(creep_m[i] - self.creep_m[i]), 0.0) if len(wear_m) else 0.0
+        d_wear = max((float(wear_m[i] - self.wear_m[i]) if len(wear_m) else 0.0)
+                     + head_m - self.head_m, 0.0)
+        rise = max(total - self.total_m, 0.0)
+        if d_creep + d_wear > 0.0:
+            self.creep_part_m += rise * d_creep / (d_creep + d_wear)
+        self.total_m = max(total, self.total_m)
+        self.wear_m, self.creep_m, self.head_m = (np.array(wear_m, dtype=float),
+                                                  np.array(creep_m, dtype=float), head_m)
+        return self.total_m, self.total_m - self.creep_part_m, self.creep_part_m
 
 
 def schedule_for(case: Case, gait: GaitCycle, head: WornSurface, cup: WornSurface
