@@ -27,8 +27,13 @@ sees is updated in proportion to the cycles of all of them.  Each activity's
 per-cycle wear is measured on the geometry it finds (warm-up and measured
 cycles as in ``[wear]`` and ``[run]``).  The result directory holds one folder
 per activity (its last update's ``hipdyn run`` output) and ``summary.json``
-with, per activity and in total, volumetric wear per year and per Mc, and the
-total linear wear per year.  All gait inputs are read before anything runs, so
+with, per activity and in total, volumetric wear per year and per Mc, the total linear
+wear per year, and the head's **penetration** into the cup (creep + wear, as
+radiostereometric studies measure it): at the end, at each clinical report year within
+the horizon (``penetration_mm_<y>yr`` and its ``_wear_``/``_creep_`` parts, linear
+between the protocol's points) and as a rate over the last year, with one row per
+activity run in ``penetration.csv``.  Its split into creep and wear is summed as the
+penetration grows (:class:`hipdyn.wear.schedule.PenetrationSplit`).  All gait inputs are read before anything runs, so
 a bad activity stops the protocol with one line and nothing written.
 """
 
@@ -49,7 +54,9 @@ from hipdyn.errors import CaseError, HipdynError
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.params import Case, GaitInput, case_from_dict, read_toml
 from hipdyn.results import STATE_COMPLETE, STATE_RUNNING, SUMMARY_FILE, wear_field_file
-from hipdyn.units import CYCLES_PER_MC, M3_TO_MM3, M_TO_UM
+from hipdyn.penetration import REPORT_YEARS
+from hipdyn.units import CYCLES_PER_MC, M3_TO_MM3, M_TO_MM, M_TO_UM
+from hipdyn.wear.schedule import PenetrationSplit
 
 log = logging.getLogger("hipdyn")
 
@@ -58,6 +65,9 @@ PROTOCOL_KEYS = ("name", "years", "updates_per_year", "cycles_per_year")
 ACTIVITY_KEYS = ("name", "cycles_per_year", "fraction", "gait")
 #: most activity runs a protocol may need (activities × years × updates per year)
 MAX_ACTIVITY_RUNS = 10_000
+#: the protocol's penetration after each activity run (years of use, creep and wear parts)
+PENETRATION_FILE = "penetration.csv"
+PENETRATION_COLUMNS = ("penetration_mm", "penetration_wear_mm", "penetration_creep_mm")
 
 
 @dataclass(frozen=True)
@@ -317,6 +327,12 @@ def _run_activities(proto: Protocol, gaits: list, folder, progress: bool, force:
     step_years = proto.years / proto.updates
     gained = {a.name: np.zeros(2) for a in proto.activities}    # head, cup volume [m³]
     runs = {}
+    # the head's penetration into the cup (creep + wear) after every activity's share, its
+    # two parts summed along the way (the rule of a run's history rows)
+    split = PenetrationSplit(cup.depth_m, cup.creep_depth_m, head.linear_m)
+    track = [{"update": 0, "activity": "", "years": 0.0, "penetration_mm": 0.0,
+              "penetration_wear_mm": 0.0, "penetration_creep_mm": 0.0}]
+    years = 0.0
     for u in range(proto.updates):
         for a, gait in zip(proto.activities, gaits, strict=True):
             mc = a.cycles_per_year * step_years / CYCLES_PER_MC
@@ -328,6 +344,12 @@ def _run_activities(proto: Protocol, gaits: list, folder, progress: bool, force:
             before = np.array([head.volume_m3, cup.volume_m3])
             runs[a.name] = runner.run()
             gained[a.name] += np.array([head.volume_m3, cup.volume_m3]) - before
+            years += step_years * a.cycles_per_year / proto.cycles_per_year
+            total, wear, creep = split.advance(cup.depth_m, cup.creep_depth_m, head.linear_m)
+            track.append({"update": u + 1, "activity": a.name, "years": years,
+                          "penetration_mm": total * M_TO_MM,
+                          "penetration_wear_mm": wear * M_TO_MM,
+                          "penetration_creep_mm": creep * M_TO_MM})
             log.info("protocol update %d/%d: %s, %.4g Mc", u + 1, proto.updates, a.name, mc)
         folder.set_state(STATE_RUNNING, update=u + 1, updates=proto.updates, protocol=True)
     total_volume = head.volume_m3 + cup.volume_m3
@@ -361,17 +383,49 @@ def _run_activities(proto: Protocol, gaits: list, folder, progress: bool, force:
         "volumetric_wear_total_mm3_per_Mc": total_volume * M3_TO_MM3 * CYCLES_PER_MC
         / total_cycles,
         "volumetric_wear_total_mm3": total_volume * M3_TO_MM3,
+        **penetration_keys(track, proto.years),
         "activities": per_activity,
     }
     for surf in (head, cup):
         folder.write_npz(wear_field_file(surf.name), directions=surf.directions,
                          vertices_m=surf.unworn_vertices_m(), faces=surf.faces,
                          areas_m2=surf.areas_m2, depth_m=surf.depth_m,
+                         creep_depth_m=surf.creep_depth_m,
                          rate_m_per_year=surf.depth_m / proto.years,
                          radius_m=np.array(surf.radius_m), frame=np.array(surf.frame))
+    folder.write_text(PENETRATION_FILE, _csv(track))
     folder.write_json(SUMMARY_FILE, summary)
     folder.set_state(STATE_COMPLETE, update=proto.updates, updates=proto.updates, protocol=True)
     return summary
+
+
+def penetration_keys(track: list[dict], years: float) -> dict:
+    """The summary's penetration [mm]: at the end, its creep and wear parts, at each of the
+    clinical report years the protocol reaches (linear between its points), and the mean
+    rate over its last year (over the whole horizon when shorter)."""
+    t = np.array([r["years"] for r in track])
+    cols = {k: np.array([r[k] for r in track]) for k in PENETRATION_COLUMNS}
+    out = {k: float(v[-1]) for k, v in cols.items()}
+    for y in REPORT_YEARS:
+        if y <= years * (1 + 1e-9):
+            for k, v in cols.items():
+                out[f"{k}_{y:g}yr"] = float(np.interp(y, t, v))
+    start = max(years - 1.0, 0.0)
+    p = cols["penetration_mm"]
+    out["penetration_rate_mm_per_year"] = (
+        float((p[-1] - np.interp(start, t, p)) / (years - start)) if years > start else 0.0)
+    return out
+
+
+def _csv(rows: list[dict]) -> str:
+    """``penetration.csv``: one row per activity run (and the unworn start)."""
+    import io
+
+    import pandas as pd
+
+    buf = io.StringIO()
+    pd.DataFrame(rows).to_csv(buf, index=False, float_format="%.9g")
+    return buf.getvalue()
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -399,6 +453,9 @@ def print_summary(summary: dict, out: str | Path) -> None:
           "mm³/year")
     print(f"  linear wear, cup         {summary['linear_wear_cup_um_per_year']:10.4f} µm/year")
     print(f"  linear wear, head        {summary['linear_wear_head_um_per_year']:10.4f} µm/year")
+    print(f"  penetration (end)        {summary['penetration_mm']:10.4f} mm "
+          f"(creep {summary['penetration_creep_mm']:.4f}, wear "
+          f"{summary['penetration_wear_mm']:.4f})")
     for name, a in summary["activities"].items():
         print(f"  {name:<24} {a['volumetric_wear_total_mm3_per_year']:10.4f} mm³/year "
               f"({a['cycles_per_year']:.3g} cycles/year, {100 * a['share_of_wear']:.1f} %)")

@@ -405,6 +405,8 @@ class ResultDir:
         rate = surf.depth_m / mc
         arrays = {"wear_depth_um": surf.depth_m * M_TO_UM, "wear_rate_um_per_Mc": rate * M_TO_UM,
                   "node_area_mm2": surf.areas_m2 * 1e6}
+        if np.any(surf.creep_depth_m):   # a creeping liner: its creep beside its wear
+            arrays["creep_depth_um"] = surf.creep_depth_m * M_TO_UM
         if update is not None:
             rel = f"{VTK_DIR}/wear_{surf.name}_u{update:04d}.vtp"
             write_vtp(out / rel, verts * 1e3, surf.faces, arrays)
@@ -417,10 +419,10 @@ class ResultDir:
         self.write_npz(f"wear_{surf.name}.npz", directions=surf.directions,
                        vertices_m=verts, faces=surf.faces, areas_m2=surf.areas_m2,
                        depth_m=surf.depth_m, rate_m_per_Mc=rate,
+                       creep_depth_m=surf.creep_depth_m,
                        radius_m=np.array(surf.radius_m), frame=np.array(surf.frame))
         ply = write_ply(out / f"wear_{surf.name}.ply", verts * 1e3, surf.faces,
-                        {"wear_depth_um": arrays["wear_depth_um"],
-                         "wear_rate_um_per_Mc": arrays["wear_rate_um_per_Mc"]})
+                        {k: v for k, v in arrays.items() if k != "node_area_mm2"})
         vtp = write_vtp(out / f"wear_{surf.name}.vtp", verts * 1e3, surf.faces, arrays)
         self.manifest.record(Path(ply or out / f"wear_{surf.name}.ply"), Path(vtp))
 

@@ -36,6 +36,10 @@ def test_one_activity_equals_run_case(tmp_path):
     assert summary["linear_wear_cup_um_per_year"] == pytest.approx(
         alone["linear_wear_cup_um"], rel=1e-9, abs=0)
     assert walking["share_of_wear"] == 1.0
+    # a hard couple's penetration is the two surfaces' linear wear
+    assert summary["penetration_mm"] == pytest.approx(
+        (alone["linear_wear_cup_um"] + alone["linear_wear_head_um"]) * 1e-3, rel=1e-9, abs=0)
+    assert summary["penetration_creep_mm"] == 0.0
     assert (tmp_path / "p" / "walking" / "summary.json").is_file()
     assert (tmp_path / "p" / "wear_cup.npz").is_file()
 
@@ -58,6 +62,49 @@ def test_two_activities_add_up_and_share_the_surfaces(tmp_path):
         alone = run_case(case, load_gait(gait), tmp_path / name)
         assert acts[name]["volumetric_wear_total_mm3_per_Mc"] == pytest.approx(
             alone["volumetric_wear_total_mm3_per_Mc"], rel=0.05, abs=0)
+
+
+@pytest.mark.slow
+def test_protocol_reports_the_penetration_of_a_creeping_liner(tmp_path):
+    """Two activities on a creeping polyethylene liner: the penetration (creep + wear)
+    after every activity run, its parts summing and never falling, the end value the
+    surfaces' own (cup wear + creep at the deepest node, plus the head's wear), and the
+    report year inside the horizon interpolated between the protocol's points."""
+    import numpy as np
+    import pandas as pd
+
+    from hipdyn.wear.schedule import penetration_fields
+
+    proto = protocol_from_dict({
+        "wear": {"mesh_level": 3}, "material": {"couple": "mop-uhmwpe"},
+        "protocol": {"years": 0.3, "updates_per_year": 10, "cycles_per_year": 1e5},
+        "activities": [{"name": "iso", "gait": "iso14242-1", "fraction": 0.7},
+                       {"name": "subject01", "file": SUBJECT, "fraction": 0.3}]}, "p.toml")
+    s = run_protocol(proto, tmp_path / "p")
+    track = pd.read_csv(tmp_path / "p" / "penetration.csv")
+    assert len(track) == 1 + 3 * 2                  # the start, then 3 updates × 2 runs
+    assert list(track["activity"].fillna(""))[1:3] == ["iso", "subject01"]
+    assert np.allclose(track["years"].iloc[1:3], [0.07, 0.1], rtol=1e-12, atol=0)
+    for col in ("penetration_mm", "penetration_creep_mm", "penetration_wear_mm"):
+        assert np.all(np.diff(track[col]) >= 0.0), col
+    assert np.allclose(track["penetration_wear_mm"] + track["penetration_creep_mm"],
+                       track["penetration_mm"], rtol=1e-8, atol=0)   # 9 digits in the CSV
+    assert s["penetration_creep_mm"] > 0.5 * s["penetration_mm"] > 0   # creep leads early
+    # the end value is the shared surfaces' own penetration
+    from hipdyn.wear.surface import surfaces_for
+
+    head, cup = surfaces_for(proto.case)
+    with np.load(tmp_path / "p" / "wear_cup.npz") as z:
+        cup.add_depth(z["depth_m"])
+    with np.load(tmp_path / "p" / "wear_head.npz") as z:
+        head.add_depth(z["depth_m"])
+    cup.add_creep(np.load(tmp_path / "p" / "wear_cup.npz")["creep_depth_m"])
+    assert s["penetration_mm"] == pytest.approx(
+        penetration_fields(head, cup)["penetration_um"] * 1e-3, rel=1e-9, abs=0)
+    # 0.25 years lies between the end of the second update (0.2) and the third's first run
+    assert s["penetration_mm_0.25yr"] == pytest.approx(
+        np.interp(0.25, track["years"], track["penetration_mm"]), rel=1e-8, abs=0)
+    assert "penetration_mm_1yr" not in s
 
 
 @pytest.mark.parametrize(("activities", "head", "message"), [
