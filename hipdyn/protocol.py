@@ -33,8 +33,9 @@ radiostereometric studies measure it): at the end, at each clinical report year 
 the horizon (``penetration_mm_<y>yr`` and its ``_wear_``/``_creep_`` parts, linear
 between the protocol's points) and as a rate over the last year, with one row per
 activity run in ``penetration.csv``.  Its split into creep and wear is summed as the
-penetration grows (:class:`hipdyn.wear.schedule.PenetrationSplit`).  All gait inputs are read before anything runs, so
-a bad activity stops the protocol with one line and nothing written.
+penetration grows (:class:`hipdyn.wear.schedule.PenetrationSplit`).  All gait inputs
+are read before anything runs, so a bad activity stops the protocol with one line and
+nothing written.
 """
 
 from __future__ import annotations
@@ -53,8 +54,8 @@ import numpy as np
 from hipdyn.errors import CaseError, HipdynError
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.params import Case, GaitInput, case_from_dict, read_toml
-from hipdyn.results import STATE_COMPLETE, STATE_RUNNING, SUMMARY_FILE, wear_field_file
 from hipdyn.penetration import REPORT_YEARS
+from hipdyn.results import STATE_COMPLETE, STATE_RUNNING, SUMMARY_FILE, wear_field_file
 from hipdyn.units import CYCLES_PER_MC, M3_TO_MM3, M_TO_MM, M_TO_UM
 from hipdyn.wear.schedule import PenetrationSplit
 
