@@ -312,13 +312,10 @@ def _refine(coarse: np.ndarray, stride: int) -> np.ndarray:
 
 
 def _scale_map(solver: SolvedWear, normal, rotation, grids, reach: np.ndarray,
-               force_ref: float, warm: dict | None = None) -> np.ndarray:
+               force_ref: float) -> np.ndarray:
     """(K, K) log λ: the solver's approach at ``force_ref`` over each node, over n_j's.
 
     A ratio of two approaches on one grid, the curve's (:data:`SCALE_TOLERANCE`).
-    ``warm`` maps a node (p, q) to the pressure field its solve ended with on the last
-    row (and that grid's half width): the same node of the next phase is the nearest
-    contact there is, so each solve starts from it (updated in place).
     """
     dirs = map_directions(normal)
     nodes = range(0, MAP_CELLS, SCALE_STRIDE)
@@ -328,18 +325,13 @@ def _scale_map(solver: SolvedWear, normal, rotation, grids, reach: np.ndarray,
                    key=lambda pq: (nodes[pq[0]] - k) ** 2 + (nodes[pq[1]] - k) ** 2)
     for p, q in order:
         i, j = nodes[p], nodes[q]
-        # never from the neighbouring node's field (another direction, another contact):
-        # with the solver's one-cell warm start (fixed since) the solves of an 8-Mc founding
-        # cup came out up to 4x too deep that way, λ stuck at its limit of 5 where cold
-        # solves give 1.3-1.7.  The same node of the last phase, or cold (twice the
-        # iterations) on the first row and after the grid has grown.
+        # each node solved cold: started from its neighbour's field (another direction, another
+        # contact), the solves of an 8-Mc founding cup came out up to 4x too deep, λ stuck at its
+        # limit of 5 where cold solves give 1.3-1.7, and the head sank 8 µm into that soft
+        # spot at the load peak (1.08x the load); cold costs about twice the iterations
         solver._warm = None
-        if warm is not None and (p, q) in warm and warm[p, q][1] == solver.half_width:
-            solver._warm = warm[p, q][0]
         solver._reach = float(reach[i, j])
         _, sol, e = solver.solve(dirs[i, j], rotation, force_ref, grids)
-        if warm is not None:
-            warm[p, q] = (sol.pressure_Pa, solver.half_width)
         if sol.contact_area_m2 > 0.0:
             approach[p, q] = float(np.linalg.norm(e)) - float(reach[i, j])
     ref = approach[k // SCALE_STRIDE, k // SCALE_STRIDE]
@@ -371,7 +363,6 @@ def build_table(solver: SolvedWear, kin: CycleKinematics, rows: int = 50) -> Wor
     scaler = SolvedWear(solver.case, solver.head, solver.cup, cells=solver.cells,
                         peak_force_N=peak)
     scaler.half_width, scaler.tol = solver.half_width, SCALE_TOLERANCE
-    warm: dict = {}
     for j in pick:
         n = kin.normal[j] / np.linalg.norm(kin.normal[j])
         rot = kin.rotation[j]
@@ -384,7 +375,7 @@ def build_table(solver: SolvedWear, kin: CycleKinematics, rows: int = 50) -> Wor
             _, _, e = solver.solve(n, rot, float(f), grids)
             approach.append(float(np.linalg.norm(e)) - s)
         ld = _increasing_log_approach(np.asarray(approach), forces)
-        out["l"].append(_scale_map(scaler, n, rot, grids, reach, float(forces[ref]), warm))
+        out["l"].append(_scale_map(scaler, n, rot, grids, reach, float(forces[ref])))
         out["phase"].append(kin.time_s[j])
         out["n"].append(n)
         out["tan"].append(np.array(tangent_basis(n)))
