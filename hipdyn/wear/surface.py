@@ -226,15 +226,17 @@ class WornSurface:
             j1 = min(int((lon_n.max() + pad_lon + np.pi) / step) + 1, n_lon)
         else:
             j0, j1 = 0, n_lon
-        idx, w, far = self._lookup_weights(i0, i1, j0, j1, spacing)
-        vals = np.sum(w * depth[idx], axis=-1)
+        idx, w, w_sum, far = self._lookup_weights(i0, i1, j0, j1, spacing)
+        vals = np.sum(w * depth[idx], axis=-1) / w_sum
         vals[far] = 0.0
         grid[i0:i1 + 1, j0:j1 + 1] = vals
         return grid
 
     def _lookup_weights(self, i0: int, i1: int, j0: int, j1: int, spacing: float):
         """The 3 nearest nodes of each grid point of rows i0..i1, columns j0..j1, their
-        normalised inverse-distance weights, and the points too far from any node.
+        inverse-distance weights and the weights' sum, and the points too far from any
+        node.  (Not normalised here: the division after the weighted sum keeps the grid
+        bit for bit as it was when the weights were computed on every call.)
 
         They depend on the node directions only, not on the depth, so one window is
         kept and sliced while the worn region stays inside it (a cup's wear spreads
@@ -260,17 +262,17 @@ class WornSurface:
             # inverse-distance weights of the 3 nearest nodes: smooth and local
             dist, idx = self._cells["kdtree"].query(pts.reshape(-1, 3), k=3)
             w = 1.0 / np.maximum(dist, 1e-9) ** 2
-            w /= np.sum(w, axis=1, keepdims=True)
+            w_sum = np.sum(w, axis=1)
             # beyond a cup's rim the nearest node is far away: no wear there
             far = dist[:, 0] > 2.0 * spacing
             shape = la.shape
             c = (a0, a1, b0, b1, idx.reshape(*shape, 3), w.reshape(*shape, 3),
-                 far.reshape(shape))
+                 w_sum.reshape(shape), far.reshape(shape))
             self._cells["lookup"] = c
-        a0, _, b0, _, idx, w, far = c
+        a0, _, b0, _, idx, w, w_sum, far = c
         rows = slice(i0 - a0, i1 - a0 + 1)
         cols = slice(j0 - b0, j1 - b0 + 1)
-        return idx[rows, cols], w[rows, cols], far[rows, cols]
+        return idx[rows, cols], w[rows, cols], w_sum[rows, cols], far[rows, cols]
 
     def kernel_nodes(self, cell_level: int) -> SurfaceNodes:
         """This surface's nodes for the wear kernel, with a zeroed depth increment.
