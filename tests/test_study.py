@@ -111,8 +111,24 @@ def linear_misses(result) -> list[str]:
 
 
 def test_linear_model_with_normal_inputs(tmp_path):
-    """S_i = a_i² σ_i² / Σ a_j² σ_j² (here 0.086, 0.220, 0.694): checks the normal ppf."""
-    assert linear_misses(run_linear(tmp_path)) == []
+    """S_i = a_i² σ_i² / Σ a_j² σ_j² (here 0.172, 0.441, 0.387): checks the normal ppf."""
+    result = run_linear(tmp_path)
+    assert linear_misses(result) == []
+    # the report names the drivers, largest ST first (0.441, 0.387, 0.172: all above
+    # 25 % of the largest)
+    import json
+
+    from hipdyn.study.report import drivers
+
+    keys = list(SD)
+    study = study_from_dict({"design": "sobol", "samples": 4, "outputs": ["y"], "inputs": {
+        k: {"distribution": "normal", "mean": 0.0, "sd": 1.0} for k in SD}}, model="function")
+    found = drivers(study, result.indices)
+    assert [r["input"] for r in found["y"]] == [keys[1], keys[2], keys[0]]
+    saved = json.loads((tmp_path / "linear" / "study.json").read_text())
+    assert saved["drivers"] == found
+    page = (tmp_path / "linear" / "study.html").read_text()
+    assert "What drives each output" in page and f"y: {keys[1]} (ST 0.4" in page
 
 
 @pytest.mark.parametrize("wrong_ppf", [
@@ -140,7 +156,7 @@ def test_distributions_ppf():
     assert abs(np.mean(picks == "mop-xlpe") - 0.75) < 1e-3
 
 
-def test_morris_ranks_a_linear_model(tmp_path):
+def test_morris_ranks_a_linear_model(tmp_path, monkeypatch):
     """Morris µ* of y = Σ a_i x_i with uniform inputs is |a_i| × (range) × the probability
     step (the grid's bins): the order of the inputs follows |a_i| σ_i, and σ = 0."""
     data = {"design": "morris", "samples": 12, "seed": 1, "outputs": ["y"],
@@ -154,6 +170,13 @@ def test_morris_ranks_a_linear_model(tmp_path):
     # levels 4 → probability step 0.5 per Δ = 2/3 of the grid: µ* = |a| × 0.5 / (2/3)
     assert np.allclose(ind["mu_star"], [0.75, 3.0, 1.5], rtol=1e-9, atol=0)
     assert np.allclose(ind["sigma"], 0.0, atol=1e-9)
+    # drivers: µ* at least 30 % of the largest (0.9): b (falling) and c (rising), not a
+    from hipdyn.study import report
+
+    monkeypatch.setattr(report, "DRIVER_SHARE", 0.3)
+    found = report.drivers(study, result.indices)["y"]
+    assert [(r["input"], r["sign"]) for r in found] == [("b", -1.0), ("c", 1.0)]
+    assert report.drivers_text(study, {"y": found}) == ["y: b (µ* 3 ± 0, −), c (µ* 1.5 ± 0, +)"]
 
 
 # ---- resumption and failures -----------------------------------------------------------

@@ -12,8 +12,8 @@ import numpy as np
 from hipdyn.study.design import PERCENTILES, analyse, percentiles
 from hipdyn.sweep.spec import STATUS_COMPLETE
 
-__all__ = ["LEAD_COLUMNS", "indices_figure", "outputs_figure", "study_table",
-           "write_study_outputs"]
+__all__ = ["DRIVER_SHARE", "LEAD_COLUMNS", "drivers", "drivers_text", "indices_figure",
+           "outputs_figure", "study_table", "write_study_outputs"]
 
 #: columns of study.csv before the inputs
 LEAD_COLUMNS = ("row", "sample", "status", "error", "reused")
@@ -27,6 +27,52 @@ _MEANING = {
     "lhs": "Spearman rank correlation of each output with each input",
 }
 _BLOCK = {"sobol": "Saltelli blocks", "morris": "trajectories", "lhs": "samples"}
+#: the index that ranks the inputs, its confidence half-width column and its label
+_RANK = {"sobol": ("ST", "ST_conf", "ST"), "morris": ("mu_star", "mu_star_conf", "µ*"),
+         "lhs": ("spearman_rho", None, "Spearman ρ")}
+#: an input drives an output when its ranking index is at least this share of the
+#: largest one and its confidence interval excludes 0 (|ρ| at least this for LHS)
+DRIVER_SHARE = 0.25
+
+
+def drivers(study, indices) -> dict[str, list[dict]]:
+    """The inputs that drive each output, largest first: ranking index (ST, µ* or |ρ|)
+    at least :data:`DRIVER_SHARE` of the output's largest, and, where the design gives a
+    bootstrap interval, the index above its half-width.  ``{output: [{input, index, conf,
+    sign}]}`` (sign of µ or ρ where the design has one, else 0)."""
+    col, conf, _ = _RANK[study.design]
+    out = {}
+    for name in study.outputs:
+        part = indices[indices["output"] == name]
+        value = part[col].to_numpy(dtype=float)
+        size = np.abs(value)
+        if not np.isfinite(size).any() or np.nanmax(size) <= 0.0:
+            out[name] = []
+            continue
+        half = part[conf].to_numpy(dtype=float) if conf else np.zeros(len(part))
+        keep = (size >= DRIVER_SHARE * np.nanmax(size)) & (size > np.nan_to_num(half))
+        if study.design == "lhs":
+            keep &= size >= DRIVER_SHARE
+        signed = (part["mu"].to_numpy(dtype=float) if study.design == "morris"
+                  else value if study.design == "lhs" else np.zeros(len(part)))
+        order = np.argsort(-np.nan_to_num(size))
+        out[name] = [{"input": str(part["input"].iloc[k]), "index": float(value[k]),
+                      "conf": float(half[k]), "sign": float(np.sign(signed[k]))}
+                     for k in order if keep[k]]
+    return out
+
+
+def drivers_text(study, found: dict[str, list[dict]]) -> list[str]:
+    """One line per output naming its drivers (``output: input (µ* 6.4 ± 0.5, +), ...``)."""
+    _, conf, label = _RANK[study.design]
+    lines = []
+    for name, rows in found.items():
+        named = ", ".join(
+            f"{r['input']} ({label} {r['index']:.3g}"
+            + (f" ± {r['conf']:.2g}" if conf else "")
+            + {1.0: ", +", -1.0: ", −"}.get(r["sign"], "") + ")" for r in rows)
+        lines.append(f"{name}: {named or 'no input stands out'}")
+    return lines
 
 
 def study_table(study, samples, results: dict, reused: set):
@@ -166,6 +212,7 @@ def write_study_outputs(study, samples, X, results: dict, reused: set, writer, *
         "wall_time_s": wall_time_s,
         "sample_time_total_s": float(np.nansum(table.drop_duplicates("sample")["wall_time_s"])),
         "indices": indices.to_dict(orient="records"),
+        "drivers": drivers(study, indices),
         "percentiles": pct.to_dict(orient="records"),
     }
     files["json"] = writer.write_json("study.json", summary)
@@ -203,7 +250,13 @@ def _html(study, table, indices, pct, summary: dict, plots: bool) -> str:
         "<a href=\"indices.csv\">indices.csv</a>.</p>")
     inputs = "".join(f"<li><code>{html.escape(k)}</code>: {html.escape(v)}</li>"
                      for k, v in summary["inputs"].items())
-    parts += ["<h2>Inputs</h2>", f"<ul>{inputs}</ul>", "<h2>Sensitivity indices</h2>",
+    lines = "".join(f"<li>{html.escape(t)}</li>"
+                    for t in drivers_text(study, summary["drivers"]))
+    parts += ["<h2>Inputs</h2>", f"<ul>{inputs}</ul>", "<h2>What drives each output</h2>",
+              "<p class=\"note\">Inputs whose ranking index is at least "
+              f"{DRIVER_SHARE:.0%} of the output's largest and above its bootstrap "
+              "half-width, largest first (sign: the output grows (+) or falls (−) with the "
+              "input).</p>", f"<ul>{lines}</ul>", "<h2>Sensitivity indices</h2>",
               f"<p class=\"note\">{html.escape(_MEANING[study.design])}.</p>"]
     if plots:
         fig = indices_figure(study, indices)
