@@ -44,6 +44,8 @@ RIM_WIDTH_M = 0.004
 SAMPLES = 400
 #: resolution of the clearance angle [deg]
 TOLERANCE_DEG = 0.01
+#: half-width of the bisection's first bracket about the previous instant's clearance [deg]
+WARM_BRACKET_DEG = 0.05
 
 
 @dataclass(frozen=True)
@@ -248,8 +250,15 @@ class _Scene:
                            self.identity, req, res)
         return max(float(res.min_distance), 0.0)
 
-    def clearance_deg(self, femur_rotation: np.ndarray) -> tuple[float, bool]:
-        """Angular clearance [deg] (bisection on coal collisions) and the contact flag."""
+    def clearance_deg(self, femur_rotation: np.ndarray, guess: float | None = None
+                      ) -> tuple[float, bool]:
+        """Angular clearance [deg] (bisection on coal collisions) and the contact flag.
+
+        ``guess`` (the clearance of the previous instant of a smooth motion) starts the
+        bisection from a bracket of :data:`WARM_BRACKET_DEG` about it, widened until it
+        holds the contact angle: the same answer to :data:`TOLERANCE_DEG`, in about half
+        the collision queries of the search from the rim target.
+        """
         axis = femur_rotation @ self.neck.axis
         k = int(np.argmax(self.rim_dirs @ axis))
         target = self.rim_dirs[k]
@@ -259,10 +268,31 @@ class _Scene:
         turn /= np.linalg.norm(turn)
         to_target = math.degrees(math.acos(float(np.clip(axis @ target, -1.0, 1.0))))
 
+        # Rodrigues' rotation by angle about the unit ``turn`` (scipy's Rotation costs
+        # more than the formula for a single matrix)
+        cross = np.array([[0.0, -turn[2], turn[1]], [turn[2], 0.0, -turn[0]],
+                          [-turn[1], turn[0], 0.0]])
+        outer = cross @ cross
+
         def hits(angle_deg: float) -> bool:
-            step = Rotation.from_rotvec(math.radians(angle_deg) * turn).as_matrix()
+            a = math.radians(angle_deg)
+            step = np.eye(3) + math.sin(a) * cross + (1.0 - math.cos(a)) * outer
             return self.collides(step @ femur_rotation)
 
+        if guess is not None and math.isfinite(guess) and -90.0 < guess < to_target:
+            warm = self._warm_bracket(hits, guess, to_target)
+            if warm is not None:
+                lo, hi = warm
+                while hi - lo > TOLERANCE_DEG:
+                    mid = 0.5 * (lo + hi)
+                    if hits(mid):
+                        hi = mid
+                    else:
+                        lo = mid
+                # contact at 0 turn iff the contact angle is below 0 (the bisection's own
+                # assumption: one contact angle along the turn)
+                inside = hi <= 0.0 or (lo < 0.0 and hits(0.0))
+                return 0.5 * (lo + hi), inside
         inside = hits(0.0)
         if inside:                    # turn away until free
             lo, hi = -5.0, 0.0
@@ -281,6 +311,23 @@ class _Scene:
             else:
                 lo = mid
         return 0.5 * (lo + hi), inside
+
+
+    @staticmethod
+    def _warm_bracket(hits, guess: float, to_target: float) -> tuple[float, float] | None:
+        """(lo, hi) about ``guess`` with ``hits(lo)`` false and ``hits(hi)`` true, or None
+        when it would leave [−90°, to_target] (then the search starts from the target)."""
+        step = WARM_BRACKET_DEG
+        lo, hi = guess - step, guess + step
+        while hits(lo):
+            lo, hi, step = lo - 2.0 * step, lo, 2.0 * step
+            if lo < -90.0:
+                return None
+        while not hits(hi):
+            lo, hi, step = hi, hi + 2.0 * step, 2.0 * step
+            if hi > to_target:
+                return None
+        return lo, hi
 
 
 def neck_rim_clearance(gait, geometry, *, urdf: str | Path | None = None,
@@ -319,8 +366,15 @@ def neck_rim_clearance(gait, geometry, *, urdf: str | Path | None = None,
     scenes = [_Scene(n, vertices, faces) for n in neck]
     clearance = np.empty(len(mats))
     impinging = np.zeros(len(mats), dtype=bool)
+    # each scene's bisection starts about the clearance extrapolated from its last two
+    # instants (the motion is smooth at the sampling rate)
+    history: list[list[float]] = [[] for _ in scenes]
     for i, rot in enumerate(mats):
-        values = [s.clearance_deg(rot) for s in scenes]
+        guesses = [h[-1] if len(h) == 1 else 2.0 * h[-1] - h[-2] if h else None
+                   for h in history]
+        values = [s.clearance_deg(rot, g) for s, g in zip(scenes, guesses, strict=True)]
+        for h, v in zip(history, values, strict=True):
+            h[:] = [*h[-1:], v[0]]
         clearance[i] = min(v[0] for v in values)
         impinging[i] = any(v[1] for v in values)
     k = int(np.argmin(clearance))

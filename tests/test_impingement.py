@@ -194,3 +194,55 @@ def test_unnamed_cylinders_are_used_when_no_neck_is_named(tmp_path):
 def test_bad_rim_width():
     with pytest.raises(CaseError, match="rim width"):
         rim_mesh(Geometry(), width_m=0.0)
+
+
+@pytest.mark.parametrize("peaks", [None, [110.0, 0.0, 30.0]], ids=["iso", "deep-flexion"])
+def test_warm_started_bisection_gives_the_cold_answer(iso_gait, monkeypatch, peaks):
+    """Each instant's bisection starts about the clearance extrapolated from the last two:
+    the clearances and contact flags are those of the search from the rim target (within
+    the bisection's tolerance), through an impinging stretch too, in fewer queries."""
+    import hipdyn.impingement as imp
+
+    motion = iso_gait if peaks is None else _motion(peaks, n=80)
+    calls = {"n": 0}
+    collides = imp._Scene.collides
+
+    def counted(self, rotation):
+        calls["n"] += 1
+        return collides(self, rotation)
+
+    monkeypatch.setattr(imp._Scene, "collides", counted)
+    warm = neck_rim_clearance(motion, Geometry(), samples=80)
+    warm_calls, calls["n"] = calls["n"], 0
+    cold_clearance = imp._Scene.clearance_deg
+    monkeypatch.setattr(imp._Scene, "clearance_deg",
+                        lambda self, rot, guess=None: cold_clearance(self, rot, None))
+    cold = neck_rim_clearance(motion, Geometry(), samples=80)
+    assert np.allclose(warm.clearance_deg, cold.clearance_deg, rtol=0,
+                       atol=imp.TOLERANCE_DEG)
+    assert np.array_equal(warm.impinging, cold.impinging)
+    assert warm_calls < 0.7 * calls["n"]
+
+
+def test_warm_bisection_reads_the_contact_flag_at_zero_turn():
+    """Brackets near 0 (the neck just touching): the flag is the contact at zero turn,
+    as the cold search reads it, for a pose 0.004° into contact and one 0.004° clear."""
+    import hipdyn.impingement as imp
+
+    g = Geometry()
+    scene = imp._Scene(urdf_neck()[0], *rim_mesh(g))
+    rot = _motion([110.0, 0.0, 30.0], n=8).rotation(np.array([0.25])).as_matrix()[0]
+    clearance, _ = scene.clearance_deg(rot)
+    axis = rot @ scene.neck.axis
+    target = scene.rim_dirs[int(np.argmax(scene.rim_dirs @ axis))]
+    turn = np.cross(axis, target)
+    turn /= np.linalg.norm(turn)
+    for offset, inside in ((0.004, True), (-0.004, False)):
+        pose = Rotation.from_rotvec(math.radians(clearance + offset) * turn).as_matrix() @ rot
+        cold = scene.clearance_deg(pose)
+        assert cold[1] is inside
+        # brackets about several guesses, so that some end straddling zero turn
+        for guess in (0.0, 0.013, -0.021, 0.037, -0.008, 0.002):
+            warm = scene.clearance_deg(pose, guess)
+            assert warm[1] is inside, guess
+            assert abs(warm[0] - cold[0]) <= imp.TOLERANCE_DEG
