@@ -282,13 +282,7 @@ class _Scene:
         if guess is not None and math.isfinite(guess) and -90.0 < guess < to_target:
             warm = self._warm_bracket(hits, guess, to_target)
             if warm is not None:
-                lo, hi = warm
-                while hi - lo > TOLERANCE_DEG:
-                    mid = 0.5 * (lo + hi)
-                    if hits(mid):
-                        hi = mid
-                    else:
-                        lo = mid
+                lo, hi = _bisect(hits, *warm)
                 # contact at 0 turn iff the contact angle is below 0 (the bisection's own
                 # assumption: one contact angle along the turn)
                 inside = hi <= 0.0 or (lo < 0.0 and hits(0.0))
@@ -304,14 +298,8 @@ class _Scene:
             lo, hi = 0.0, max(to_target, TOLERANCE_DEG)
             if not hits(hi):
                 return to_target, False
-        while hi - lo > TOLERANCE_DEG:
-            mid = 0.5 * (lo + hi)
-            if hits(mid):
-                hi = mid
-            else:
-                lo = mid
+        lo, hi = _bisect(hits, lo, hi)
         return 0.5 * (lo + hi), inside
-
 
     @staticmethod
     def _warm_bracket(hits, guess: float, to_target: float) -> tuple[float, float] | None:
@@ -328,6 +316,17 @@ class _Scene:
             if hi > to_target:
                 return None
         return lo, hi
+
+
+def _bisect(hits, lo: float, hi: float) -> tuple[float, float]:
+    """Narrow ``(lo, hi)`` (free at lo, contact at hi) to :data:`TOLERANCE_DEG`."""
+    while hi - lo > TOLERANCE_DEG:
+        mid = 0.5 * (lo + hi)
+        if hits(mid):
+            hi = mid
+        else:
+            lo = mid
+    return lo, hi
 
 
 def neck_rim_clearance(gait, geometry, *, urdf: str | Path | None = None,
