@@ -261,6 +261,8 @@ def write_ply(path: str | Path, vertices: np.ndarray, faces: np.ndarray,
     header += [f"element face {len(faces)}", "property list uchar int vertex_indices",
                "end_header"]
     cols = np.column_stack([vertices] + [np.asarray(s, dtype=float) for s in scalars.values()])
-    body = [" ".join(f"{x:.9g}" for x in row) for row in cols]
-    body += [f"3 {a} {b} {c}" for a, b, c in faces]
-    write_text_atomic(path, "\n".join(header + body) + "\n")
+    # one %-format over all values (a C loop; a per-row join cost 3x as much at level 6)
+    row = " ".join(["%.9g"] * cols.shape[1]) + "\n"
+    body = (row * len(cols)) % tuple(cols.ravel().tolist())
+    tris = ("3 %d %d %d\n" * len(faces)) % tuple(np.asarray(faces, dtype=np.int64).ravel().tolist())
+    write_text_atomic(path, "\n".join(header) + "\n" + body + tris)

@@ -41,3 +41,4 @@ def test_lookup_grid_matches_direct_interpolation_as_the_wear_spreads():
             # and no worn grid point is missed: every node's own direction reads its region
             assert grid.max() <= surface.depth_m.max() * (1 + 1e-12)
             assert np.count_nonzero(grid) > 0
+

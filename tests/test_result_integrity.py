@@ -409,3 +409,21 @@ def test_vtk_on_a_full_disk_names_the_file_and_the_reason(small_disk, capfd):
                   {"d": rng.random(20000)})
     assert "vtkXMLPolyDataWriter" not in capfd.readouterr().err, "VTK's own report is silenced"
     assert list(small_disk.iterdir()) == []
+
+
+def test_ply_writer_is_the_plain_ascii_format(tmp_path):
+    """write_ply's one-format-call body is byte for byte the row-by-row ASCII PLY."""
+    from hipdyn.mesh import icosphere, write_ply
+
+    v, f = icosphere(2)
+    scalars = {"wear_depth_um": np.linspace(0.0, 1.2345678901, len(v)),
+               "node_area_mm2": np.full(len(v), 1e-3 / 3)}
+    write_ply(tmp_path / "m.ply", v * 14.0, f, scalars)
+    cols = np.column_stack([v * 14.0, *scalars.values()])
+    lines = ["ply", "format ascii 1.0", f"element vertex {len(v)}",
+             "property float x", "property float y", "property float z",
+             *[f"property float {k}" for k in scalars],
+             f"element face {len(f)}", "property list uchar int vertex_indices", "end_header",
+             *[" ".join(f"{x:.9g}" for x in row) for row in cols],
+             *[f"3 {a} {b} {c}" for a, b, c in f]]
+    assert (tmp_path / "m.ply").read_text() == "\n".join(lines) + "\n"
