@@ -22,6 +22,7 @@ import numpy as np
 from hipdyn.checkpoint import RunState, checkpoint_arrays, read_checkpoint, restore_state
 from hipdyn.errors import DislocationError, HipdynError, IntegrationError, ResultsError
 from hipdyn.gait.cycle import GaitCycle
+from hipdyn.layout import TIMESERIES_COLUMNS
 from hipdyn.metrics import (
     RunOutcome,
     build_summary,
@@ -47,6 +48,9 @@ from hipdyn.wear.schedule import fixed_updates, schedule_for
 from hipdyn.wear.surface import WornSurface, surfaces_for
 
 log = logging.getLogger("hipdyn")
+
+#: the head-centre columns [µm] of a cycle's rows
+_CENTRE_COLUMNS = [TIMESERIES_COLUMNS.index(f"head_centre_{a}_um") for a in "xyz"]
 
 #: geometry updates one run may make (the adaptive ΔN of a 20-Mc run needs about 100)
 MAX_UPDATES = 20_000
@@ -176,8 +180,18 @@ class CaseRunner:
     def _simulate(self, st: RunState) -> list[CycleResult]:
         """The schedule's warm-up and measured cycles on the current geometry."""
         sched, case = self.schedule, self.case
+        table = sched.contact_table()
+        start = None
+        if table is not None and case.microseparation.enabled and st.measured:
+            # With microseparation the head rides the rim edge when the cycle begins (the
+            # relocation at heel strike is still to come), off the path along which the
+            # table is calibrated: started on the load line at the table's reach, every
+            # worn re-run of the founding 0.5-mm case was thrown 108 µm out within 0.5 ms
+            # and failed.  It starts where the last trusted cycle had it at that phase.
+            centre = st.measured[-1].rows[-1, _CENTRE_COLUMNS]
+            start = centre * 1e-6
         sim = Simulation(case, self.gait, self.head, self.cup,
-                         accumulate_wear=sched.kernel_wear, table=sched.contact_table())
+                         accumulate_wear=sched.kernel_wear, table=table, start_m=start)
         run_cycle = (sim.run_cycle_quasistatic if case.run.mode == "quasistatic" else
                      sim.run_cycle_kkt if case.run.path == "kkt" else sim.run_cycle)
         measured = []

@@ -287,8 +287,10 @@ class Simulation:
 
     def __init__(self, case: Case, gait: GaitCycle, head: WornSurface | None = None,
                  cup: WornSurface | None = None, accumulate_wear: bool = False,
-                 table: WornTable | None = None, compile_now: bool = True):
+                 table: WornTable | None = None, compile_now: bool = True,
+                 start_m: np.ndarray | None = None):
         self.case = case
+        self._start_m = None if start_m is None else np.asarray(start_m, dtype=float)
         self.gait = gait
         self.model = HipModel(mass_kg=case.body.mass_kg,
                               gravity_m_per_s2=case.body.gravity_m_per_s2)
@@ -330,10 +332,16 @@ class Simulation:
         """At rest, ``initial_gap_m`` short of the wall along the initial load.
 
         The gentle first impact sets the impact velocity of the contact event
-        that the hysteresis damping refers to.
+        that the hysteresis damping refers to.  With ``start_m`` (a re-run given
+        where the head was at the cycle's start in the last trusted cycle) the head
+        starts at rest ``initial_gap_m`` inside that place instead.
         """
-        f0 = self.gait.force_in_pelvis(0.0)
         y = np.zeros(6)
+        if self._start_m is not None and np.linalg.norm(self._start_m) > 0:
+            r = float(np.linalg.norm(self._start_m))
+            y[:3] = self._start_m * max(r - self.case.contact.initial_gap_m, 0.0) / r
+            return y
+        f0 = self.gait.force_in_pelvis(0.0)
         norm = float(np.linalg.norm(f0))
         if norm > 0:
             u = -f0 / norm

@@ -432,3 +432,27 @@ def test_steep_polyethylene_cup_runs_its_cycle_with_edge_loading(tmp_path):
     assert summary["edge_loading_time_fraction"] > 0.05
     assert summary["peak_contact_force_N"] < 1.2 * 3000.0
     assert any("crosses the cup rim" in w for w in summary["warnings"])
+
+
+@pytest.mark.slow
+def test_worn_rerun_with_microseparation_starts_where_the_head_rides_the_rim(tmp_path):
+    """A re-run of the dynamics on the worn geometry with microseparation: the head begins
+    the cycle on the rim (the relocation is still to come), off the worn-gap table's path.
+    Started on the load line at the table's reach, the founding 0.5-mm case's re-run was
+    thrown 108 µm out within 0.5 ms and failed (its wear then solved along the unworn
+    kinematics for the rest of the run); started where the last trusted cycle had the
+    head at that phase, it runs, within the peak-force guard."""
+    import pandas as pd
+
+    from hipdyn.gait import iso14242_1
+    from hipdyn.runner import run_case
+
+    case = case_from_dict({"microseparation": {"displacement_m": 0.5e-3},
+                           "wear": {"mesh_level": 5, "horizon_Mc": 0.4,
+                                    "update_interval_Mc": 0.2, "dynamics_interval_Mc": 0.2,
+                                    "adaptive_interval": False}})
+    summary = run_case(case, iso14242_1(), tmp_path / "ms")
+    history = pd.read_csv(tmp_path / "ms" / "wear_history.csv")
+    assert not [w for w in summary["warnings"] if "broken dynamics" in w]
+    assert history["dynamics_rerun"].sum() >= 2, "the case must re-run on a worn geometry"
+    assert summary["peak_contact_force_N"] < 1.05 * 3000.0
