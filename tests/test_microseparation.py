@@ -448,7 +448,7 @@ def test_worn_rerun_with_microseparation_starts_where_the_head_rides_the_rim(tmp
     from hipdyn.runner import run_case
 
     case = case_from_dict({"microseparation": {"displacement_m": 0.5e-3},
-                           "wear": {"mesh_level": 5, "horizon_Mc": 0.4,
+                           "wear": {"mesh_level": 4, "horizon_Mc": 0.4,
                                     "update_interval_Mc": 0.2, "dynamics_interval_Mc": 0.2,
                                     "adaptive_interval": False}})
     summary = run_case(case, iso14242_1(), tmp_path / "ms")

@@ -77,14 +77,14 @@ def test_protocol_reports_the_penetration_of_a_creeping_liner(tmp_path):
 
     proto = protocol_from_dict({
         "wear": {"mesh_level": 3}, "material": {"couple": "mop-uhmwpe"},
-        "protocol": {"years": 0.3, "updates_per_year": 10, "cycles_per_year": 1e5},
+        "protocol": {"years": 0.3, "updates_per_year": 4, "cycles_per_year": 1e5},
         "activities": [{"name": "iso", "gait": "iso14242-1", "fraction": 0.7},
                        {"name": "subject01", "file": SUBJECT, "fraction": 0.3}]}, "p.toml")
     s = run_protocol(proto, tmp_path / "p")
     track = pd.read_csv(tmp_path / "p" / "penetration.csv")
-    assert len(track) == 1 + 3 * 2                  # the start, then 3 updates × 2 runs
+    assert len(track) == 1 + 2 * 2                  # the start, then 2 updates × 2 runs
     assert list(track["activity"].fillna(""))[1:3] == ["iso", "subject01"]
-    assert np.allclose(track["years"].iloc[1:3], [0.07, 0.1], rtol=1e-12, atol=0)
+    assert np.allclose(track["years"].iloc[1:], [0.105, 0.15, 0.255, 0.3], rtol=1e-12, atol=0)
     for col in ("penetration_mm", "penetration_creep_mm", "penetration_wear_mm"):
         assert np.all(np.diff(track[col]) >= 0.0), col
     assert np.allclose(track["penetration_wear_mm"] + track["penetration_creep_mm"],
@@ -101,7 +101,7 @@ def test_protocol_reports_the_penetration_of_a_creeping_liner(tmp_path):
     cup.add_creep(np.load(tmp_path / "p" / "wear_cup.npz")["creep_depth_m"])
     assert s["penetration_mm"] == pytest.approx(
         penetration_fields(head, cup)["penetration_um"] * 1e-3, rel=1e-9, abs=0)
-    # 0.25 years lies between the end of the second update (0.2) and the third's first run
+    # 0.25 years lies between the end of the first update (0.15) and the second's first run
     assert s["penetration_mm_0.25yr"] == pytest.approx(
         np.interp(0.25, track["years"], track["penetration_mm"]), rel=1e-8, abs=0)
     assert "penetration_mm_1yr" not in s

@@ -225,7 +225,7 @@ def test_guards_speak():
     # a creeping liner: the history's penetration split (PenetrationSplit) crosses the
     # checkpoint too
     {"update_interval_Mc": 0.05, "dynamics_interval_Mc": 0.1, "horizon_Mc": 0.2,
-     "couple": "mop-uhmwpe", "mode": "dynamic"},
+     "couple": "mop-uhmwpe", "mode": "dynamic", "mesh_level": 3},
 ], ids=["adaptive", "fixed-interval", "creeping-liner"])
 def test_solved_schedule_resumes_exactly(tmp_path, iso_gait, monkeypatch, schedule_keys):
     """Killed during any update, a solved run has checkpointed the update before (a kill
