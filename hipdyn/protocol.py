@@ -394,7 +394,11 @@ def _run_activities(proto: Protocol, gaits: list, folder, progress: bool, force:
                          creep_depth_m=surf.creep_depth_m,
                          rate_m_per_year=surf.depth_m / proto.years,
                          radius_m=np.array(surf.radius_m), frame=np.array(surf.frame))
-    folder.write_text(PENETRATION_FILE, _csv(track))
+    import pandas as pd
+
+    # one row per activity run (and the unworn start)
+    folder.write_text(PENETRATION_FILE,
+                      pd.DataFrame(track).to_csv(index=False, float_format="%.9g"))
     folder.write_json(SUMMARY_FILE, summary)
     folder.set_state(STATE_COMPLETE, update=proto.updates, updates=proto.updates, protocol=True)
     return summary
@@ -416,17 +420,6 @@ def penetration_keys(track: list[dict], years: float) -> dict:
     out["penetration_rate_mm_per_year"] = (
         float((p[-1] - np.interp(start, t, p)) / (years - start)) if years > start else 0.0)
     return out
-
-
-def _csv(rows: list[dict]) -> str:
-    """``penetration.csv``: one row per activity run (and the unworn start)."""
-    import io
-
-    import pandas as pd
-
-    buf = io.StringIO()
-    pd.DataFrame(rows).to_csv(buf, index=False, float_format="%.9g")
-    return buf.getvalue()
 
 
 def main(argv: list[str] | None = None) -> int:
