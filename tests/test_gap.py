@@ -159,3 +159,34 @@ def test_profile_branch_follows_the_profile_radius():
         assert step[k] <= 2.0 * max(step[k - 1], step[k + 1]) + 1e-12, k
     assert np.all(profile_branch(dirs, rim.cup_radius_m, None) == ON_BEARING)
     assert np.array_equal(profile_branch(dirs, rim.cup_radius_m, rim_array(rim)), br)
+
+
+def _numpy_directions(grid):
+    """The orthographic map's directions as numpy writes them (the compiled one's reference)."""
+    x = grid.centres_m() / grid.r_cup_m
+    xx, yy = np.meshgrid(x, x, indexing="ij")
+    z = np.sqrt(np.clip(1.0 - xx**2 - yy**2, 0.0, None))
+    u = xx[..., None] * grid.t1 + yy[..., None] * grid.t2 + z[..., None] * grid.normal
+    u /= np.linalg.norm(u, axis=-1, keepdims=True)
+    return u.reshape(-1, 3)
+
+
+def test_grid_frame_and_directions_are_numpys_bit_for_bit():
+    """The written-out tangent frame and the compiled grid directions repeat numpy's
+    arithmetic exactly (the friction runs' figures move by ~1 % on round-off alone), on
+    grids inside and wider than the sphere's silhouette and normals near either helper."""
+    from hipdyn.contact.gap import ContactGrid, tangent_basis
+
+    rng = np.random.default_rng(7)
+    normals = [rng.normal(size=3) for _ in range(40)] + [np.array([0.1, -0.2, 0.95]),
+                                                          np.array([0.0, 0.0, -1.0])]
+    for k, n in enumerate(normals):
+        n = n / np.linalg.norm(n)
+        helper = np.array([0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        t1 = np.cross(helper, n)
+        t1 /= np.linalg.norm(t1)
+        a, b = tangent_basis(n)
+        assert np.array_equal(a, t1) and np.array_equal(b, np.cross(n, t1))
+        half = 20e-3 if k % 5 == 0 else float(rng.uniform(1e-3, 12e-3))  # some past R
+        grid = ContactGrid.around(n, half, int(rng.choice([24, 47, 48])), 0.01405)
+        assert np.array_equal(grid.directions(), _numpy_directions(grid))

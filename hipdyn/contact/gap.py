@@ -42,12 +42,20 @@ from hipdyn.contact.rim import profile_radius
 
 
 def tangent_basis(n: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit vectors t₁, t₂ completing the unit vector n to a right-handed frame."""
+    """Two unit vectors t₁, t₂ completing the unit vector n to a right-handed frame.
+
+    ``t₁ = h × n / |h × n|`` with the helper h = z (x when n is within 26° of z),
+    ``t₂ = n × t₁``.  The cross products are written out on floats (a tenth of
+    ``np.cross``'s cost on 3-vectors, called once per solve) in its own order of
+    operations, so the frame is bit for bit the same.
+    """
     n = np.asarray(n, dtype=float)
-    helper = np.array([0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-    t1 = np.cross(helper, n)
+    n0, n1, n2 = float(n[0]), float(n[1]), float(n[2])
+    h0, h1, h2 = (0.0, 0.0, 1.0) if abs(n2) < 0.9 else (1.0, 0.0, 0.0)
+    t1 = np.array([h1 * n2 - h2 * n1, h2 * n0 - h0 * n2, h0 * n1 - h1 * n0])
     t1 /= np.linalg.norm(t1)
-    return t1, np.cross(n, t1)
+    a0, a1, a2 = float(t1[0]), float(t1[1]), float(t1[2])
+    return t1, np.array([n1 * a2 - n2 * a1, n2 * a0 - n0 * a2, n0 * a1 - n1 * a0])
 
 
 #: the ``rim`` argument of a cup without a rim edge: the sphere in every direction
@@ -158,18 +166,41 @@ class ContactGrid:
         return cached
 
     def _directions_of(self) -> np.ndarray:
-        x = self.centres_m() / self.r_cup_m
-        xx, yy = np.meshgrid(x, x, indexing="ij")
-        z = np.sqrt(np.clip(1.0 - xx**2 - yy**2, 0.0, None))
-        u = (xx[..., None] * self.t1 + yy[..., None] * self.t2 + z[..., None] * self.normal)
-        # corners of a grid wider than the sphere's silhouette: keep them unit vectors
-        u /= np.linalg.norm(u, axis=-1, keepdims=True)
-        return np.ascontiguousarray(u.reshape(-1, 3))
+        return _grid_directions(self.cells, self.half_width_m, self.r_cup_m, self.t1, self.t2,
+                                self.normal)
 
     def branch(self, rim=None) -> np.ndarray:
         """(cells, cells) :func:`profile_branch` of the cell centres (the cup's ``rim``)."""
         return profile_branch(self.directions(), self.r_cup_m, rim).reshape(self.cells,
                                                                              self.cells)
+
+
+@numba.njit(cache=True)
+def _grid_directions(cells, half_width, r_cup, t1, t2, n):
+    """(cells², 3) unit cup directions of a contact grid's cell centres (row-major).
+
+    The orthographic map: a cell centre (x, y) on the tangent plane is the direction
+    ``x t₁ + y t₂ + z n`` with ``z = √(1 − x² − y²)`` (x, y over the map radius;
+    z = 0 past the sphere's silhouette), normalised.  The operations run in numpy's
+    order (``(a + b) + c``, ``(1 − x²) − y²``), which the tests hold it to bit for bit.
+    """
+    dx = 2.0 * half_width / cells
+    out = np.empty((cells * cells, 3))
+    for i in range(cells):
+        x = ((i + 0.5) * dx - half_width) / r_cup
+        for j in range(cells):
+            y = ((j + 0.5) * dx - half_width) / r_cup
+            w = 1.0 - x * x - y * y
+            z = math.sqrt(w) if w > 0.0 else 0.0
+            u0 = x * t1[0] + y * t2[0] + z * n[0]
+            u1 = x * t1[1] + y * t2[1] + z * n[1]
+            u2 = x * t1[2] + y * t2[2] + z * n[2]
+            s = math.sqrt((u0 * u0 + u1 * u1) + u2 * u2)
+            k = i * cells + j
+            out[k, 0] = u0 / s
+            out[k, 1] = u1 / s
+            out[k, 2] = u2 / s
+    return out
 
 
 def gap_on_grid(grid: ContactGrid, e, r, grid_cup, grid_head, r_cup, r_head,
