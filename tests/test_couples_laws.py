@@ -157,3 +157,24 @@ def test_solved_wear_cross_shear_of_the_iso_cycle(iso_gait):
     _, _, _, _, ref = _solved_cycle(iso_gait)
     mult = CrossShear.multiplier(case.material, cw.cup_cross_shear)
     np.testing.assert_allclose(cw.cup_dh_m, ref.cup_dh_m * mult, rtol=1e-9, atol=0)
+
+
+def test_cross_shear_of_the_nodes_that_slid_is_the_whole_batchs_bit_for_bit():
+    """CS is solved only where a node slid; those nodes' values are the full batch's exactly
+    and every other node reads 0."""
+    rng = np.random.default_rng(3)
+    v = rng.normal(size=(300, 3))
+    tensors = np.column_stack([v[:, 0] ** 2, v[:, 1] ** 2, v[:, 2] ** 2, v[:, 0] * v[:, 1],
+                               v[:, 0] * v[:, 2], v[:, 1] * v[:, 2]])
+    tensors += np.column_stack([np.abs(rng.normal(size=(300, 3))), np.zeros((300, 3))])
+    tensors[rng.random(300) < 0.7] = 0.0
+    m = np.zeros((300, 3, 3))
+    for k, (a, b) in enumerate(((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))):
+        m[:, a, b] = m[:, b, a] = tensors[:, k]
+    lam = np.linalg.eigvalsh(m)
+    total = lam[:, 1] + lam[:, 2]
+    full = np.clip(np.where(total > 0, lam[:, 1] / np.where(total > 0, total, 1.0), 0.0),
+                   0.0, 0.5)
+    cs = cross_shear_ratio(tensors)
+    assert np.array_equal(cs, full)
+    assert np.all(cs[~tensors.any(axis=1)] == 0.0) and np.any(cs > 0.0)

@@ -79,8 +79,12 @@ REACH_CELLS = 112
 #: coarser grid (24 cells, used until 2026-12-23) the approach ratio did not cancel the
 #: grid's error: on a 15 µm pocket reaching over the rim its λ came out 20-50 % off the
 #: solver's own ratio, and the table put the head up to 2.1 µm too deep at 3 kN
-#: (tests/test_worn_table.py, the pocket at the rim)
-SCALE_TOLERANCE = 1e-4
+#: (tests/test_worn_table.py, the pocket at the rim).  λ reads only the approach, which
+#: converges far faster than the field the tolerance measures: on 400 λ solves of the
+#: founding cup worn 0.58 Mc the approach at 1e-2 is within 5e-4 (median 1e-4) of the
+#: one at 1e-4, for 12.1 FFT convolutions a solve instead of 21.9 (the frictionless
+#: default's figures moved by at most 0.008 %; benchmarks/bench_run_profile.py)
+SCALE_TOLERANCE = 1e-2
 #: λ is kept within [1/LIMIT, LIMIT] (a solve that fails to load a node leaves 1)
 SCALE_LIMIT = 5.0
 

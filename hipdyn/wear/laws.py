@@ -465,6 +465,11 @@ def cross_shear_ratio(tensor: np.ndarray) -> np.ndarray:
     (n,) CS in [0, 0.5]; 0 where the node never slid.
     """
     t = np.asarray(tensor, dtype=float).reshape(-1, 6)
+    out = np.zeros(len(t))
+    # only the nodes that slid (a few per cent of a mesh): a zero tensor has CS 0, and
+    # each node's eigenvalues are its own, so the others' come out bit for bit the same
+    slid = np.flatnonzero(t.any(axis=1))
+    t = t[slid]
     m = np.empty((len(t), 3, 3))
     m[:, 0, 0], m[:, 1, 1], m[:, 2, 2] = t[:, 0], t[:, 1], t[:, 2]
     m[:, 0, 1] = m[:, 1, 0] = t[:, 3]
@@ -474,4 +479,5 @@ def cross_shear_ratio(tensor: np.ndarray) -> np.ndarray:
     lam_min, lam_max = lam[:, 1], lam[:, 2]
     total = lam_min + lam_max
     cs = np.where(total > 0, lam_min / np.where(total > 0, total, 1.0), 0.0)
-    return np.clip(cs, 0.0, 0.5)
+    out[slid] = np.clip(cs, 0.0, 0.5)
+    return out
