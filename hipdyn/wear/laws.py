@@ -73,8 +73,6 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
-from scipy.special import gamma as gamma_function
-from scipy.special import gammainc
 
 #: the severe share s at which a Weibull surface counts as "in the severe regime" for the
 #: kernel modes' warning: below it, the mild Archard those modes run misses at most
@@ -137,6 +135,11 @@ def hertz_load_fraction(p0_Pa, onset: float, scale: float,
     the series ``φ = Σ_k (−1)^(k+1) a^k / k! · 3/(k m + 3)`` (24 terms: 1e-25 of the first),
     which avoids the cancellation of 1 − (1 − small).  0 where p0 ≤ 0.
     """
+    # imported here: scipy.special costs a quarter of a second, which every case
+    # parser (``hipdyn run --help``) would otherwise pay through this module
+    from scipy.special import gamma as gamma_function
+    from scipy.special import gammainc
+
     p0 = np.asarray(p0_Pa, dtype=float)
     safe = np.where(p0 > 0, p0, 1.0)
     if modulus > 0.0:
