@@ -99,8 +99,11 @@ class Contact:
     restitution_coefficient: float = 0.9
     #: ζ of contact.damping = "viscous" (docs/model.md, "Damping")
     damping_ratio: float = 0.2
-    #: ζ_t of the head centre's tangential viscous damping (every damping law)
-    tangential_damping_ratio: float = 0.01
+    #: ζ_t of the head centre's tangential viscous damping (every damping law): 1, the
+    #: pendulum mode critically damped, calibrated on simulator evidence that lubricated
+    #: ceramic bearings do not sustain friction-induced vibration (docs/model.md, "Tangential
+    #: damping"; not on wear)
+    tangential_damping_ratio: float = 1.0
     impact_velocity_floor_m_per_s: float = 1e-4
     initial_gap_m: float = 1e-7
     model: str = "hertz"

@@ -184,8 +184,8 @@ def test_centred_run_has_no_edge_loading(centred):
 
 def test_relocation_impulse_matches_the_momentum_change(iso_gait):
     """Over the relocation, m Δv equals the impulse of every force on the head, with the
-    contact force −F_N n rebuilt from the recorded state (n from rim_contact or e/|e|),
-    sampled every 10 µs (the impacts last ~0.1 ms)."""
+    contact force −F_N n and the tangential damping rebuilt from the recorded state (n from
+    rim_contact or e/|e|), sampled every 10 µs (the impacts last ~0.1 ms)."""
     case = Case().replace(microseparation={"displacement_mm": 0.5}, friction={"law": "none"},
                           integrator={"output_interval_s": 1e-5})
     sim = Simulation(case, iso_gait)
@@ -201,13 +201,20 @@ def test_relocation_impulse_matches_the_momentum_change(iso_gait):
     e = rows[sel][:, [COL[f"head_centre_{a}_um"] for a in "xyz"]] * 1e-6
     v = rows[sel][:, [COL[f"head_velocity_{a}_mm_s"] for a in "xyz"]] * 1e-3
     force = np.zeros((sel.size, 3))
+    mass = p["mass_kg"]
+    zeta_t = case.contact.tangential_damping_ratio
     for j, i in enumerate(sel):
         _, _, nx, ny, nz, *_ = rim_contact(*e[j], rh, *rim_args)
         n = np.array([nx, ny, nz])
-        force[j] = -rows[i, COL["contact_force_N"]] * n
+        fn = rows[i, COL["contact_force_N"]]
+        force[j] = -fn * n
+        # the tangential damping of the head centre's motion along the wall (contact.
+        # tangential_damping_ratio), c_t = 2 ζ_t √(m F_N / |e|), on its tangential velocity
+        if fn > 0.0:
+            c_t = 2.0 * zeta_t * np.sqrt(mass * fn / np.linalg.norm(e[j]))
+            force[j] -= c_t * (v[j] - (v[j] @ n) * n)
         force[j] -= rows[i, [COL["load_x_N"], COL["load_y_N"], COL["load_z_N"]]]
         force[j, 2] += rows[i, COL["spring_force_N"]]
-    mass = p["mass_kg"]
     force += mass * np.array([p["gravity_x_m_per_s2"], p["gravity_y_m_per_s2"],
                               p["gravity_z_m_per_s2"]])
     impulse = np.trapezoid(force, t, axis=0)

@@ -181,8 +181,11 @@ def test_vibration_metric_on_a_synthetic_signal():
 
 
 def _vibration(damping: str, gap_m: float) -> dict:
+    # a lightly damped tangential mode (ζ_t 0.01, the default until 2026-12-24) keeps ringing
+    # from the start-up, so a law that remembered the start would show it in the spectrum
     case = Case().replace(friction={"law": "none"},
-                          contact={"damping": damping, "initial_gap_m": gap_m},
+                          contact={"damping": damping, "initial_gap_m": gap_m,
+                                   "tangential_damping_ratio": 0.01},
                           integrator={"output_interval_s": 1e-4})
     sim = Simulation(case, iso14242_1())
     sim.run_cycle()
