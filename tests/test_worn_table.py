@@ -17,7 +17,7 @@ from hipdyn.contact.kernel import effective_clearance
 from hipdyn.contact.laws import HertzContact
 from hipdyn.contact.table_law import table_contact
 from hipdyn.dynamics import head_rhs
-from hipdyn.layout import N_COLUMNS
+from hipdyn.layout import N_COLUMNS, TIMESERIES_COLUMNS
 from hipdyn.params import Case
 from hipdyn.simulate import Simulation
 from hipdyn.wear.calibrated import build_table, worn_table
@@ -478,3 +478,35 @@ def test_the_load_a_placement_steers_to_is_the_vibration_mean():
     assert np.degrees(np.abs(np.arctan2(*mean_normal_force(smooth, t)[:, :2].T) - slow)
                       ).max() < 0.02
     assert LOAD_SMOOTHING_S * 400.0 > 3.0                     # several vibration periods
+
+
+def _table_cycle(case, gait, head, cup, table, zeta_t=None, friction="stribeck"):
+    """One warm-up and one measured cycle on the worn table: (peak force / peak load, RHS)."""
+    contact = {} if zeta_t is None else {"tangential_damping_ratio": zeta_t}
+    run = case.replace(friction={"law": friction}, contact=contact)
+    sim = Simulation(run, gait, head, cup, table=table)
+    sim.run_cycle()
+    r = sim.run_cycle()
+    force = r.rows[:, TIMESERIES_COLUMNS.index("contact_force_N")]
+    return (float(force.max()) / gait.peak_force_N(),
+            r.counters["rhs_evaluations"])
+
+
+@pytest.mark.slow
+def test_a_friction_cycle_on_a_worn_cup_stays_at_the_load(case, iso_gait, worn):
+    """With friction (Stribeck 0.1/0.065) on the worn pocket, the default tangential damping
+    keeps the peak contact force at the load and the step count at the frictionless
+    cycle's: the head's stick-slip vibration, which the simulator evidence does not show
+    for a lubricated ceramic bearing (docs/model.md, "Tangential damping"), is damped out.
+    With the old ζ_t = 0.01 the same cycle vibrates: it costs several times the steps."""
+    head, cup = worn
+    kin = CycleKinematics.quasistatic(iso_gait, 200, case.geometry.radial_clearance_m)
+    table = worn_table(build_table(SolvedWear(case, head, cup, cells=32), kin, rows=TABLE_ROWS))
+    peak, rhs = _table_cycle(case, iso_gait, head, cup, table)
+    peak0, rhs0 = _table_cycle(case, iso_gait, head, cup, table, friction="none")
+    print(f"friction: peak {peak:.4f} x load, RHS {rhs}; frictionless {peak0:.4f}, {rhs0}")
+    assert peak <= 1.02 and peak0 <= 1.02
+    assert rhs <= 1.5 * rhs0
+    _, rhs_light = _table_cycle(case, iso_gait, head, cup, table, zeta_t=0.01)
+    print(f"zeta_t 0.01: RHS {rhs_light}")
+    assert rhs_light > 2.0 * rhs0       # the vibration the default damps (the test's reach)
