@@ -76,6 +76,10 @@ class IncrementFilter:
         self.matrix = sp.diags(1.0 / np.where(norm > 0, norm, 1.0)) @ m
 
     def __call__(self, dh: np.ndarray) -> np.ndarray:
+        if not dh.any():
+            # the rim and severe parts of a centred run: nothing to spread (and the
+            # product would be exactly zero), one sparse product of the mesh saved
+            return np.zeros_like(dh)
         out = self.matrix @ dh
         v_in, v_out = float(dh @ self.areas), float(out @ self.areas)
         return out * (v_in / v_out) if v_out > 0 else out
