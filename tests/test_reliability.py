@@ -185,8 +185,13 @@ def test_non_physical_load_stops_with_time_state_and_remedy(tmp_path):
 
 @pytest.mark.slow
 def test_step_budget_names_the_cause(tmp_path):
-    """A friction regularisation far too small makes the ODE stiff: a clear stop, not a hang."""
+    """A friction regularisation far too small makes the ODE stiff: a clear stop, not a hang.
+
+    The head sticks (and so meets the regularisation's slope) when its tangential mode is
+    lightly damped: with the default critical damping it slides through the cycle within
+    the budget, so the case sets the old ζ_t = 0.01."""
     case = Case().replace(friction={"regularisation_velocity_m_per_s": 1e-9},
+                          contact={"tangential_damping_ratio": 0.01},
                           integrator={"max_steps_per_cycle": 20_000}, wear={"enabled": False})
     proc = subprocess.run([sys.executable, "-m", "hipdyn.cli", "run", "--no-wear", "--out",
                            str(tmp_path / "stiff"), "--quiet",
