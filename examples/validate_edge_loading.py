@@ -1,4 +1,4 @@
-"""Wear under edge loading: Archard alone and the mild/severe transition law beside simulators.
+"""Wear under edge loading: Archard alone and each couple's mild/severe law beside simulators.
 
 For the founding alumina couple, BIOLOX delta, CoCrMo MoM and CoCr-on-UHMWPE (MoP) this runs
 the ISO 14242-1 cycle at 45° and 65° cup inclination, each without and with a swing-phase
@@ -9,16 +9,23 @@ docs/couples.md, "Wear under edge loading").
 
 How the two predictions are made (one run per row):
 
-* **Archard**: the run's own wear (the compiled kernel, ``wear.pressure = "hertz"``: today the
-  only mode that wears the rim contact; the kernel runs a transition-law surface as its mild
-  Archard, and says so in the run's warnings when the pressure reaches the onset).
-* **transition**: the same run with the transition law applied to the kernel's Hertz-shaped
-  patch of every output row.  A patch of peak pressure p0 (the band's p0 on the rim) carries
-  the fraction ``φ(p0) = Transition.hertz_load_fraction(p0, p_on, p_full)`` of its load above
-  the severe onset (1 − (p_c/p0)³ for a step), so each surface wears
-  ``V_transition = V_Archard (1 + (r − 1) Σ F v φ Δt / Σ F v Δt)`` (F the row's contact force,
-  v its slip speed): the law's own closed form, assuming the slip speed uniform over the
-  patch.  Surfaces whose couple has no transition law (MoM, MoP) keep V_Archard.
+* **Archard**: the run's own wear (the compiled kernel, ``wear.pressure = "hertz"``; the
+  kernel runs a mild/severe surface as its mild Archard, and says so in the run's warnings
+  when the pressure reaches the onset).
+* **mild/severe**: the same run with the couple's own mild/severe law (the Weibull law of the
+  ceramic couples: a severe share ``1 − exp(−(p/p_0)^m)`` wearing at r times the mild
+  factor; the linear ``transition`` law where a case names it) applied to the kernel's
+  Hertz-shaped patch of every output row.  A patch of peak pressure p0 (the band's p0 on the
+  rim) carries the fraction ``φ(p0) = hertz_load_fraction(p0, *band)`` of its load in the
+  severe regime, so each surface wears ``V = V_Archard (1 + (r − 1) Σ F v φ Δt / Σ F v Δt)``
+  (F the row's contact force, v its slip speed): the law's own closed form, assuming the
+  slip speed uniform over the patch.  Surfaces whose couple has no mild/severe law (MoM,
+  MoP) keep V_Archard.
+* **solved**: the default wear model (the pressure solved on the worn gap and on the rim
+  band), with the couple's own law node by node, and with Archard alone beside it.
+
+Every parameter is the couple's as shipped (docs/couples.md says where each comes from); none
+is set from the published figures the table compares with.
 
 Run from the repository root::
 
@@ -84,8 +91,8 @@ SOURCES = {
 
 
 def severe_fractions(case: Case, frame: pd.DataFrame) -> dict[str, float]:
-    """Per surface ``Σ F v φ(p0) Δt / Σ F v Δt`` over the frame's rows (0 for non-transition
-    surfaces): the share of the Archard work the transition law wears at r·k."""
+    """Per surface ``Σ F v φ(p0) Δt / Σ F v Δt`` over the frame's rows (0 for surfaces
+    without a mild/severe law): the share of the Archard work the law wears at r·k."""
     f = frame["contact_force_N"].to_numpy()
     v = frame["slip_speed_mm_s"].to_numpy() * 1e-3
     p0 = frame["contact_pressure_MPa"].to_numpy() * 1e6
@@ -105,14 +112,15 @@ def severe_fractions(case: Case, frame: pd.DataFrame) -> dict[str, float]:
     return out
 
 
-#: couples whose own law is the transition law (set explicitly: the table names the law)
-TRANSITION_COUPLES = ("coc-alumina", "coc-biolox-delta")
+def mild_severe(case: Case) -> bool:
+    """Whether either surface of the case wears by a mild/severe law (Weibull or transition)."""
+    m = case.material
+    return any(isinstance(WEAR_LAWS[getattr(m, f"{side}_wear_law")], Transition)
+               for side in ("head", "cup"))
 
 
 def _case(name: str, incl: float, sep_mm: float, mc: float, pressure: str, **material):
     wear = {"pressure": pressure, "horizon_Mc": mc, "update_interval_Mc": mc, "mesh_level": 6}
-    if name in TRANSITION_COUPLES:
-        material = {"head_wear_law": "transition", "cup_wear_law": "transition", **material}
     changes = {"material": {"couple": name, **material},
                "geometry": {"cup_inclination_deg": incl}, "wear": wear}
     if sep_mm > 0:
@@ -121,8 +129,8 @@ def _case(name: str, incl: float, sep_mm: float, mc: float, pressure: str, **mat
 
 
 def one_row(name: str, incl: float, sep_mm: float, mc: float, out: Path, gait) -> dict:
-    """The kernel run (Archard, and the transition law in closed form on its patches) and
-    the solved-pressure runs (the transition law node by node; Archard alone beside it)."""
+    """The kernel run (Archard, and the mild/severe law in closed form on its patches) and
+    the solved-pressure runs (the law node by node; Archard alone beside it)."""
     case = _case(name, incl, sep_mm, mc, "hertz")
     start = time.perf_counter()
     s = run_case(case, gait, out / "kernel")
@@ -133,7 +141,7 @@ def one_row(name: str, incl: float, sep_mm: float, mc: float, out: Path, gait) -
     v_arch = {side: s[f"volumetric_wear_{side}_mm3_per_Mc"] for side in ("head", "cup")}
     v_tr = {side: v_arch[side] * (1.0 + (getattr(m, f"{side}_severe_factor_ratio") - 1.0)
                                   * phi[side]) for side in ("head", "cup")}
-    transition = m.head_wear_law == "transition" or m.cup_wear_law == "transition"
+    transition = mild_severe(case)
     solved = _case(name, incl, sep_mm, mc, "solved")
     s_sol = run_case(solved, gait, out / "solved")
     s_arch = run_case(_case(name, incl, sep_mm, mc, "solved", head_wear_law="archard",
@@ -147,7 +155,7 @@ def one_row(name: str, incl: float, sep_mm: float, mc: float, out: Path, gait) -
             "archard": sum(v_arch.values()), "transition": sum(v_tr.values()),
             "solved_archard": s_arch["volumetric_wear_total_mm3_per_Mc"],
             "solved_transition": s_sol["volumetric_wear_total_mm3_per_Mc"],
-            "phi_head": phi["head"], "law": m.head_wear_law,
+            "phi_head": phi["head"], "law": m.head_wear_law, "mild_severe": transition,
             "wall_s": time.perf_counter() - start,
             "warnings": s.get("warnings", []) + s_sol.get("warnings", [])}
 
@@ -196,25 +204,27 @@ def markdown(rows: list[dict], notes: list[str], mc: float) -> str:
            "anteversion 15°, Stribeck friction, each couple's clearance), total volumetric wear "
            "in mm³/Mc; (×): ratio to the same couple at 45° without microseparation. *Kernel*: "
            "the compiled Hertz-patch wear (`wear.pressure = \"hertz\"`), Archard, and the "
-           "transition law in closed form on its patches; *solved*: the pressure solved on the "
-           "worn gap and on the rim band, Archard and the transition law node by node.", "",
+           "couple's mild/severe law in closed form on its patches; *solved*: the pressure "
+           "solved on the worn gap and on the rim band, Archard and the couple's law node by "
+           "node. Every parameter is the couple's as shipped, none set from the published "
+           "figures.", "",
            "| couple | cup incl. ° | microsep. mm | edge-loading time fraction | max separation "
-           "mm | rim peak pressure MPa (solved) | kernel Archard | kernel transition | solved "
-           "Archard | solved transition | published mm³/Mc | source |",
+           "mm | rim peak pressure MPa (solved) | kernel Archard | kernel mild/severe | solved "
+           "Archard | solved mild/severe (the default) | published mm³/Mc | source |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         pub, src = PUBLISHED.get((r["couple"], r["incl_deg"] > 50, r["sep_mm"] > 0),
                                  ("– (none found)", ""))
-        on = r["law"] == "transition"
+        on = r["mild_severe"]
         out.append(f"| {r['couple']} | {r['incl_deg']:g} | {r['sep_mm']:g} | "
                    f"{_fmt(r['edge_fraction'])} | {_fmt(r['max_sep_mm'])} | "
                    f"{_fmt(r['rim_p_MPa'], '{:.0f}')} | {x(r, 'archard')} | "
                    f"{x(r, 'transition') if on else '= Archard'} | {x(r, 'solved_archard')} | "
                    f"{x(r, 'solved_transition') if on else '= Archard'} | {pub} | {src} |")
     out += ["", "Sources: " + "; ".join(f"{k}: {v}" for k, v in SOURCES.items()) + ".",
-            "Couples without a transition law (MoM, MoP) wear Archard in every column."]
+            "Couples without a mild/severe law (MoM, MoP) wear Archard in every column."]
     for r in rows:
-        if r["law"] == "transition" and r["sep_mm"] > 0 and r["phi_head"] > 0:
+        if r["mild_severe"] and r["sep_mm"] > 0 and r["phi_head"] > 0:
             need = 1 + 25 / r["phi_head"]
             out.append(f"- {r['couple']} {r['incl_deg']:g}°: a share φ = {r['phi_head']:.3g} of "
                        "the kernel's Archard work is above p_c; the simulator's ×26 (Stewart "
