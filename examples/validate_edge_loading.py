@@ -227,8 +227,8 @@ def markdown(rows: list[dict], notes: list[str], mc: float) -> str:
         if r["mild_severe"] and r["sep_mm"] > 0 and r["phi_head"] > 0:
             need = 1 + 25 / r["phi_head"]
             out.append(f"- {r['couple']} {r['incl_deg']:g}°: a share φ = {r['phi_head']:.3g} of "
-                       "the kernel's Archard work is above p_c; the simulator's ×26 (Stewart "
-                       f"2001) would need a local factor ratio 1 + 25/φ = {need:.0f}.")
+                       "the kernel's Archard work is in the severe regime; the simulator's ×26 "
+                       f"(Stewart 2001) would need a local factor ratio 1 + 25/φ = {need:.0f}.")
     out += [f"- {n}" for n in notes]
     return "\n".join(out)
 
