@@ -470,10 +470,11 @@ def penetration_fields(head: WornSurface, cup: WornSurface,
     With ``split`` (a run's history) its parts are those the split has summed along the
     run (:class:`PenetrationSplit`); without, the deepest node's own two depths.
     """
-    wear_m, creep_m = cup.penetration_m
-    wear_m += head.linear_m
     if split is not None:
         _, wear_m, creep_m = split.advance(cup.depth_m, cup.creep_depth_m, head.linear_m)
+    else:
+        wear_m, creep_m = cup.penetration_m
+        wear_m += head.linear_m
     return {"penetration_um": (wear_m + creep_m) * M_TO_UM,
             "penetration_wear_um": wear_m * M_TO_UM,
             "penetration_creep_um": creep_m * M_TO_UM,
@@ -511,11 +512,14 @@ class PenetrationSplit:
 
     def advance(self, wear_m, creep_m, head_m: float) -> tuple[float, float, float]:
         """Move to the next point; returns its (penetration, wear part, creep part) [m]."""
-        i = int(np.argmax(wear_m + creep_m)) if len(wear_m) else 0
-        total = (float(wear_m[i] + creep_m[i]) if len(wear_m) else 0.0) + head_m
-        d_creep = max(float(creep_m[i] - self.creep_m[i]), 0.0) if len(wear_m) else 0.0
-        d_wear = max((float(wear_m[i] - self.wear_m[i]) if len(wear_m) else 0.0)
-                     + head_m - self.head_m, 0.0)
+        deepest, d_creep, d_wear = 0.0, 0.0, 0.0
+        if len(wear_m):
+            i = int(np.argmax(wear_m + creep_m))
+            deepest = float(wear_m[i] + creep_m[i])
+            d_creep = max(float(creep_m[i] - self.creep_m[i]), 0.0)
+            d_wear = float(wear_m[i] - self.wear_m[i])
+        total = deepest + head_m
+        d_wear = max(d_wear + head_m - self.head_m, 0.0)
         rise = max(total - self.total_m, 0.0)
         if d_creep + d_wear > 0.0:
             self.creep_part_m += rise * d_creep / (d_creep + d_wear)
