@@ -133,18 +133,22 @@ def test_unworn_table_reproduces_hertz(case, iso_gait):
 
 def test_a_degenerate_row_is_repaired_to_a_bounded_law():
     """Approaches that do not grow with the load (or are <= 0) would divide by zero in the
-    kernel's log-log interpolation or extrapolate without bound: the row is continued with
-    F ∝ δ^1.5, and a healthy row is left alone."""
+    kernel's log-log interpolation or extrapolate without bound: such a level is continued
+    at the stiffest exponent allowed, never softer; a healthy row is left alone, and so is
+    a steep one (a conforming liner pocket, F ∝ (δ − δ₀), whose exponents reached 13)."""
     from hipdyn.wear.calibrated import MAX_LOCAL_EXPONENT, _increasing_log_approach
 
     forces = np.array([300.0, 1000.0, 2000.0, 3000.0])
     healthy = (forces / 3000.0) ** (2.0 / 3.0) * 3e-6
     assert np.array_equal(_increasing_log_approach(healthy, forces), np.log(healthy))
+    # F = k (δ − δ₀) with δ₀ = 30 µm and 3 kN at 69 µm: local exponents 5.1 down to 1.9
+    pocket = 30e-6 + 39e-6 * forces / 3000.0
+    assert np.array_equal(_increasing_log_approach(pocket, forces), np.log(pocket))
     bad = np.array([1e-6, 1e-6, -2e-7, 1.0000001e-6])
     ld = _increasing_log_approach(bad, forces)
     slopes = np.diff(np.log(forces)) / np.diff(ld)
-    assert np.all(np.diff(ld) > 0) and np.all(slopes <= MAX_LOCAL_EXPONENT + 1e-12)
-    assert slopes[0] == pytest.approx(1.5, rel=1e-12, abs=0)
+    assert np.all(np.diff(ld) > 0) and np.all(slopes <= MAX_LOCAL_EXPONENT * (1 + 1e-12))
+    assert slopes[0] == pytest.approx(MAX_LOCAL_EXPONENT, rel=1e-12, abs=0)
 
 
 @pytest.mark.slow
@@ -510,3 +514,64 @@ def test_a_friction_cycle_on_a_worn_cup_stays_at_the_load(case, iso_gait, worn):
     _, rhs_light = _table_cycle(case, iso_gait, head, cup, table, zeta_t=0.01)
     print(f"zeta_t 0.01: RHS {rhs_light}")
     assert rhs_light > 2.0 * rhs0       # the vibration the default damps (the test's reach)
+
+
+def _xlpe_pocket():
+    """The mop-xlpe case and its liner as a 5.5-Mc frictionless run left it (wear 81 µm,
+    creep 119 µm), with that run's last measured head-centre directions and forces every
+    10 ms.
+
+    ``tests/data/xlpe_pocket_5p5Mc.npz`` was written by hipdyn itself (``hipdyn run
+    --couple mop-xlpe --friction none --mc 10`` with the table's fixes of 2026-12-24: the
+    geometry before its 5.49-Mc re-run of the dynamics; cup depths as float32).
+    """
+    from pathlib import Path
+
+    data = np.load(Path(__file__).parent / "data" / "xlpe_pocket_5p5Mc.npz")
+    case = Case().replace(material={"couple": "mop-xlpe"}, friction={"law": "none"})
+    head, cup = surfaces_for(case)
+    assert len(cup.depth_m) == len(data["cup_depth_m"])
+    cup.depth_m = data["cup_depth_m"].astype(float)
+    cup.creep_depth_m = data["cup_creep_depth_m"].astype(float)
+    m = len(data["time_s"])
+    kin = CycleKinematics(
+        time_s=data["time_s"], dt_s=np.full(m, 1.0 / m), force_N=data["force_N"],
+        normal=data["normal"], centre_m=data["centre_m"], velocity_m_per_s=np.zeros((m, 3)),
+        rotation=data["rotation"], omega_rad_per_s=np.zeros((m, 3)))
+    return case, head, cup, kin
+
+
+@pytest.mark.slow
+def test_table_follows_the_solver_on_a_crept_liner_pocket(iso_gait):
+    """On a crept, worn cross-linked liner the first touch is the pocket's shoulder and the
+    bulk of the pocket comes into contact tens of µm later: the solver's force–approach
+    law, measured from the touching reach, is as steep as F ∝ δ^13 there.
+
+    Until 2026-12-24 (a) a level steeper than δ^4 was continued with Hertz's δ^1.5: the
+    table's approach at the peak load came out 3–4× the solver's, the dynamics carried the
+    load 280 µm deeper than the solver places the head, and the head snapped between
+    pockets (peak forces 1.1–1.17× the load); (b) λ was solved on every second map node
+    only, and the table's force at the solver's placement was 13–70 % (vector error) off
+    the solver's resultant on this pocket.  Measured now: 5–22 % (the pocket's walls tilt
+    the resultant 20–27° off the head-centre direction here).
+    """
+    from hipdyn.wear.calibrated import MAP_CELLS, MAX_LOCAL_EXPONENT
+
+    case, head, cup, kin = _xlpe_pocket()
+    solver = SolvedWear(case, head, cup, cells=48)
+    table = build_table(solver, kin, rows=TABLE_ROWS)
+    exponents = np.diff(table.log_force, axis=1) / np.diff(table.log_approach, axis=1)
+    # the pocket is steep (what the old cap of 4 mangled) yet within the cap
+    assert exponents.max() > 4.5 and exponents.max() < MAX_LOCAL_EXPONENT, exponents.max()
+    # the curve's top level is the solver's own approach (it was 3-4x that, repaired)
+    k = int(np.argmax(exponents.max(axis=1)))
+    j = int(np.argmin(np.abs(np.mod(kin.time_s, table.period_s) - table.phase_s[k])))
+    solver._warm = None
+    solver._reach = s = float(table.reach_map_m[k][MAP_CELLS // 2, MAP_CELLS // 2])
+    _, _, e = solver.solve(table.normal[k], kin.rotation[j], float(np.exp(table.log_force[k][-1])))
+    assert np.exp(table.log_approach[k][-1]) == pytest.approx(np.linalg.norm(e) - s, rel=0.02,
+                                                               abs=0)
+    loaded = np.flatnonzero(kin.force_N > 1000.0)
+    errors = _check_against_solver(case, iso_gait, head, cup, kin, solver, loaded[1::6])
+    print("RHS vs solver, crept xlpe pocket:", np.round(errors * 100, 2), "%")
+    assert np.median(errors) < 0.15 and errors.max() < 0.25, errors

@@ -21,7 +21,8 @@ sits), about the measured contact direction n_j:
   line of slope 1.5; a conforming dimple bends it);
 * **the approach scale over directions**, ``λ(n)``: the solver's approach at
   :data:`SCALE_FRACTION` of the peak force along n, over the one along n_j, on
-  every :data:`SCALE_STRIDE`-th map node (5 × 5 solves on the curve's own grid),
+  every :data:`SCALE_STRIDE`-th map node (5 × 5 solves on the curve's own grid; every node,
+  9 × 9, for an elastic-foundation liner),
   interpolated to the map.  Off the
   worn path the pair conforms less: at the same approach the solver's force
   falls to 0.4–0.8 of the path's (measured on the founding cup
@@ -70,6 +71,13 @@ MAP_HALF_RANGE = 0.35
 #: κ = 2.5 the nodes next to n_j are 2.1° away, those at the border 12.7° apart
 MAP_STRETCH = 2.5
 #: λ is solved on every SCALE_STRIDE-th node of the map (5 × 5) and interpolated between
+#: (the half-space: a solve costs FFTs); on every node for an elastic-foundation liner,
+#: whose solves are direct.  There the approach is tens of µm, as large as the pocket's
+#: relief: a reach s kinked where the first touch passes from the pocket's shoulder to its
+#: floor, with λ interpolated over the coarse nodes, left the sum s + λδ (the surface the
+#: load is carried on) kinked too, and the table's force on a crept mop-xlpe pocket
+#: 13-70 % (vector error) off the solver's; with λ on every node 5-22 %, for 0.7 s more
+#: CPU per table
 SCALE_STRIDE = 2
 #: the force (fraction of the peak, one of FIT_FRACTIONS) at which λ compares approaches
 SCALE_FRACTION = 0.7
@@ -264,8 +272,12 @@ def _ratio_minima(dirs, u, radial, branch, side):
 
 
 #: the stiffest local law F ∝ δ^m a table row may hold between two levels; a steeper
-#: one (a solve whose approach hardly grew with the load) is repaired
-MAX_LOCAL_EXPONENT = 4.0
+#: one (a solve whose approach hardly grew with the load, or came out ≤ 0) is continued
+#: at this exponent.  A conforming liner pocket is that stiff: where its shoulder
+#: touches first and the bulk of the pocket a few tens of µm later, the elastic
+#: foundation's law measured from the touching reach is close to F ∝ (δ − δ₀), whose
+#: local exponent δ/(δ − δ₀) reached 13 on a crept cross-linked liner (mop-xlpe, 2 Mc)
+MAX_LOCAL_EXPONENT = 30.0
 
 
 def _increasing_log_approach(approach: np.ndarray, forces: np.ndarray) -> np.ndarray:
@@ -275,14 +287,18 @@ def _increasing_log_approach(approach: np.ndarray, forces: np.ndarray) -> np.nda
     worn polyethylene cup with the rim) would give the kernel's log-log
     interpolation a vanishing step and, beyond the last level, an extrapolation
     slope without bound (a division by zero, or peak forces of 10⁵–10⁶ N).  A
-    level steeper than F ∝ δ^4 is continued from the previous one with Hertz's
-    F ∝ δ^1.5 (Δlog δ = Δlog F / 1.5).
+    level steeper than F ∝ δ^:data:`MAX_LOCAL_EXPONENT` is continued from the
+    previous one at that exponent: never softer than the solver (until
+    2026-12-24 such a level was continued with Hertz's F ∝ δ^1.5 from a cap of 4,
+    which on the crept liners made the table's approach at the peak load 3–4× the
+    solver's and sank the head up to 280 µm past the solver's placement).
     """
     ld = np.log(np.maximum(approach, 1e-12))
     lf = np.log(forces)
     for k in range(1, len(ld)):
-        if approach[k] <= 0.0 or ld[k] - ld[k - 1] < (lf[k] - lf[k - 1]) / MAX_LOCAL_EXPONENT:
-            ld[k] = ld[k - 1] + (lf[k] - lf[k - 1]) / 1.5
+        step = (lf[k] - lf[k - 1]) / MAX_LOCAL_EXPONENT
+        if approach[k] <= 0.0 or ld[k] - ld[k - 1] < step:
+            ld[k] = ld[k - 1] + step
     return ld
 
 
@@ -322,7 +338,8 @@ def _scale_map(solver: SolvedWear, normal, rotation, grids, reach: np.ndarray,
     A ratio of two approaches on one grid, the curve's (:data:`SCALE_TOLERANCE`).
     """
     dirs = map_directions(normal)
-    nodes = range(0, MAP_CELLS, SCALE_STRIDE)
+    stride = 1 if solver.foundation else SCALE_STRIDE
+    nodes = range(0, MAP_CELLS, stride)
     k = MAP_CELLS // 2
     approach = np.zeros((len(nodes), len(nodes)))
     order = sorted(((p, q) for p in range(len(nodes)) for q in range(len(nodes))),
@@ -338,12 +355,12 @@ def _scale_map(solver: SolvedWear, normal, rotation, grids, reach: np.ndarray,
         _, sol, e = solver.solve(dirs[i, j], rotation, force_ref, grids)
         if sol.contact_area_m2 > 0.0:
             approach[p, q] = float(np.linalg.norm(e)) - float(reach[i, j])
-    ref = approach[k // SCALE_STRIDE, k // SCALE_STRIDE]
+    ref = approach[k // stride, k // stride]
     coarse = np.zeros_like(approach)
     if ref > 0.0:
         ok = approach > 0.0
         coarse[ok] = np.log(np.clip(approach[ok] / ref, 1.0 / SCALE_LIMIT, SCALE_LIMIT))
-    return _refine(coarse, SCALE_STRIDE)
+    return _refine(coarse, stride)
 
 
 def build_table(solver: SolvedWear, kin: CycleKinematics, rows: int = 50) -> WornContactTable:
