@@ -4,11 +4,11 @@ Why
 ---
 numba's ``cache=True`` keys a cached kernel to the modification stamp of the
 file that defines it, and to nothing else.  A kernel in ``dynamics/reduced.py``
-that calls ``normal_force`` from ``contact/laws.py`` has the law compiled into
-it: with numba's own keying, editing only ``laws.py`` (or pulling an update
+that calls ``normal_force`` from ``contact/law_kernels.py`` has the law compiled into
+it: with numba's own keying, editing only ``law_kernels.py`` (or pulling an update
 that changes only that file) would leave the cached ``reduced.py`` kernel
 computing the old force.  Module-level constants (the friction codes of
-``contact/laws.py``, the column numbers of ``layout.py``) are frozen into
+``contact/law_codes.py``, the column numbers of ``layout.py``) are frozen into
 kernels the same way.
 
 How

@@ -37,7 +37,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from hipdyn.errors import CaseError
@@ -87,48 +86,8 @@ class Microseparation:
         return (self.phase_end - self.phase_start) % 1.0
 
 
-@numba.njit(cache=True)
-def window_weight(phase, start, length, ramp):
-    """w(φ) ∈ [0, 1]: the spring's phase window with C¹ smoothstep ramps.
-
-    ``phase`` in cycle fractions (any real), ``start`` and ``length`` of the
-    window, ``ramp`` the length of each ramp (2 ramp <= length).
-    """
-    x = (phase - start) % 1.0
-    if x >= length:
-        return 0.0
-    if x < ramp:
-        s = x / ramp
-    elif x > length - ramp:
-        s = (length - x) / ramp
-    else:
-        return 1.0
-    return s * s * (3.0 - 2.0 * s)
-
-
 #: damping ratio of the stop (critical: the head comes to rest on it instead of rattling)
 STOP_DAMPING_RATIO = 1.0
-#: the stop's damping is faded in over this much travel past d [m] (keeps F continuous)
-STOP_DAMPING_FADE_M = 1e-6
-
-
-@numba.njit(cache=True)
-def spring_force(separation, rate, weight, d, k, mismatch, k_stop, c_stop):
-    """The lateral force on the head [N] at separation s [m], its rate ṡ [m/s] and the
-    window weight w.
-
-    ``w k (m − s)`` up to the set displacement d; beyond it the stop adds the
-    restoring ``−(k_stop x + c_stop min(1, x/x_f) ṡ)₊`` with ``x = s − d`` (at every
-    phase: the stop is the rig's travel limit), continuous at s = d.
-    """
-    if separation <= d:
-        return weight * k * (mismatch - separation)
-    x = separation - d
-    restoring = k_stop * x + c_stop * min(1.0, x / STOP_DAMPING_FADE_M) * rate
-    restoring = restoring if restoring > 0.0 else 0.0
-    return weight * k * (mismatch - d) - restoring
-
-
 def write_params(ms: Microseparation, period_s: float, mass_kg: float, p: np.ndarray) -> None:
     """Fill the ``microseparation_*`` fields of a PARAMS record (all zero when off)."""
     p["microseparation_on"] = ms.enabled
@@ -215,17 +174,6 @@ def validate_microseparation(ms: Microseparation, geometry, run_mode: str,
     need(run_path == "reduced" and run_mode == "dynamic",
          "microseparation needs run.path = 'reduced' and run.mode = 'dynamic' (the KKT and "
          "quasi-static paths have no swing-phase spring)")
-
-
-@numba.njit(cache=True)
-def lateral_spring(t, separation, rate, period, start, length, ramp, d, k, mismatch, k_stop,
-                   c_stop):
-    """The spring's and the stop's lateral force on the head [N] at time t [s],
-    separation s [m] and its rate ṡ [m/s]."""
-    w = window_weight(t / period, start, length, ramp)
-    if w == 0.0 and separation <= d:
-        return 0.0
-    return spring_force(separation, rate, w, d, k, mismatch, k_stop, c_stop)
 
 
 def edge_loading_summary(stats: list[dict], history: list[dict]) -> dict:

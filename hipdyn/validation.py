@@ -17,9 +17,6 @@ from hipdyn.errors import CaseError
 from hipdyn.errors import unknown_name as _unknown
 from hipdyn.microseparation import validate_microseparation
 from hipdyn.orientation import check_angles
-from hipdyn.wear.archard import WEAR_PRESSURE
-from hipdyn.wear.creep import CREEP_LAWS
-from hipdyn.wear.laws import WEAR_LAWS, check_law_pressure
 
 #: the choices of the settings that are not law families
 RUN_MODES = ("dynamic", "quasistatic")
@@ -36,6 +33,11 @@ def _require(cond: bool, msg: str) -> None:
         raise CaseError(msg)
 
 
+# The wear registries are imported where a case is checked, not with this module: their
+# modules hold compiled kernels, and the command line reads this module's choices (and the
+# case's defaults) for its help without loading numba.
+
+
 def validate(case):
     """Check that a case is physically possible; return it unchanged.
 
@@ -44,6 +46,8 @@ def validate(case):
     CaseError
         Naming the parameter, its value and the admissible range.
     """
+    from hipdyn.wear.archard import WEAR_PRESSURE
+
     g, m, c, f, b, i = (case.geometry, case.material, case.contact, case.friction,
                         case.body, case.integrator)
     _require(g.head_radius_m > 0, f"geometry.head_radius_m = {g.head_radius_m}: must be > 0")
@@ -159,6 +163,8 @@ def validate(case):
 
 def validate_material(m: Material, pressure: str) -> None:
     """Each surface's constants, density, wear law and factor (CaseError naming the key)."""
+    from hipdyn.wear.laws import WEAR_LAWS, check_law_pressure
+
     for side in ("head", "cup"):
         e = getattr(m, f"{side}_youngs_modulus_Pa")
         nu = getattr(m, f"{side}_poisson_ratio")
@@ -202,6 +208,8 @@ def validate_material(m: Material, pressure: str) -> None:
 
 def _validate_creep(m) -> None:
     """The liner's creep law and constants (CaseError naming the key)."""
+    from hipdyn.wear.creep import CREEP_LAWS
+
     _require(m.cup_creep_law in CREEP_LAWS, _unknown("creep law", m.cup_creep_law, CREEP_LAWS,
                                                      "material.cup_creep_law"))
     _require(0 <= m.cup_creep_reference_strain < 0.5,

@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
+from hipdyn.contact.law_kernels import normal_force
 from hipdyn.contact.laws import (
     DAMPING,
     FRICTION_LAWS,
     FrictionLaw,
     HertzContact,
     damping_from_case,
-    normal_force,
 )
 from hipdyn.contact.proximity import CupProximity
 from hipdyn.integrate import solve

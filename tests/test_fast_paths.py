@@ -89,3 +89,25 @@ def test_lazy_parser_knows_every_command():
         choices = next(a for a in one._actions if a.dest == "command").choices
         # the command, and only what its own module registers beside it
         assert name in choices and len(choices) <= 2
+
+
+@pytest.mark.parametrize("argv", [["--version"], ["run", "--help"]])
+def test_help_and_version_do_not_load_the_compiled_kernels(argv):
+    """``hipdyn --version`` and ``hipdyn run --help`` (the case's defaults and the laws'
+    registries) import neither numba nor scipy: numba alone cost 0.45 s of the 0.8 s that
+    ``run --help`` took (the laws' registries and the wear registries the case validation
+    read shared modules with their compiled kernels)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = ("import sys\nfrom hipdyn.cli import main\nsys.argv = ['hipdyn', *sys.argv[1:]]\n"
+            "try:\n    main()\nexcept SystemExit:\n    pass\n"
+            "print('LOADED', sorted(m for m in ('numba', 'scipy', 'pinocchio', 'coal')"
+            " if m in sys.modules))")
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "-c", code, *argv], cwd=root, capture_output=True,
+                         text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(root)})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "LOADED []", out.stdout[-300:]

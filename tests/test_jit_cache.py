@@ -71,11 +71,11 @@ def test_editing_a_law_file_changes_the_kernel_that_inlines_it(tmp_path):
     cache = tmp_path / "cache"
     before = float(_run(pkg, cache, PROBE).splitlines()[-1])
     assert any(cache.rglob("*.nbi")), "the first run filled the disk cache"
-    laws = pkg / "hipdyn" / "contact" / "laws.py"
+    laws = pkg / "hipdyn" / "contact" / "law_kernels.py"
     text = laws.read_text(encoding="utf-8")
     if "def normal_force(" not in text:
-        pytest.fail("contact/laws.py has no normal_force any more: point DOUBLE_HERTZ at the "
-                    "Hertz law's compiled function")
+        pytest.fail("contact/law_kernels.py has no normal_force any more: point DOUBLE_HERTZ at "
+                    "the Hertz law's compiled function")
     laws.write_text(text + DOUBLE_HERTZ, encoding="utf-8")
     after = float(_run(pkg, cache, PROBE).splitlines()[-1])
     # K δ^1.5 doubled: the static penetration under the same load shrinks by 2^(-2/3)
@@ -88,7 +88,7 @@ def test_editing_a_law_file_changes_the_kernel_that_inlines_it(tmp_path):
     "import hipdyn; import hipdyn.dynamics as m",
     "import hipdyn.dynamics as m",
     "import numba; import hipdyn.dynamics as m",
-    "from hipdyn.contact import laws as m",
+    "from hipdyn.contact import law_kernels as m",
 ])
 def test_every_import_order_uses_the_keyed_folder(imports, tmp_path):
     """Whatever is imported first, each kernel's cache path is the keyed folder."""
@@ -116,7 +116,8 @@ def test_key_follows_kernel_sources_only(tmp_path):
     numba_modules = {p.relative_to(root).as_posix() for p in root.rglob("*.py")
                      if "\nimport numba" in p.read_text(encoding="utf-8")}
     assert numba_modules and numba_modules <= names
-    assert {"contact/laws.py", "layout.py", "wear/archard.py"} <= names
+    assert {"contact/law_kernels.py", "contact/law_codes.py", "layout.py",
+            "wear/archard.py"} <= names
     assert "report.py" not in names and "viz/scene.py" not in names
     report = root / "report.py"
     report.write_text(report.read_text(encoding="utf-8") + "\n# comment\n", encoding="utf-8")

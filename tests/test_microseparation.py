@@ -18,13 +18,8 @@ from hipdyn import layout
 from hipdyn.cli import main
 from hipdyn.contact.rim import ON_EDGE, CupRim, rim_contact
 from hipdyn.contact.rim_standin import band_semi_axes_m, elliptic_hertz_stiffness, rim_law
-from hipdyn.microseparation import (
-    Microseparation,
-    lateral_spring,
-    max_separation_m,
-    spring_force,
-    window_weight,
-)
+from hipdyn.microseparation import Microseparation, max_separation_m
+from hipdyn.microseparation_spring import lateral_spring, spring_force, window_weight
 from hipdyn.params import Case, case_from_dict
 from hipdyn.simulate import Simulation
 from hipdyn.wear.surface import surfaces_for

@@ -110,7 +110,7 @@ def _mu_closed_form(case: Case, u, w):
 
 def test_kernel_film_constants_are_the_lubrication_modules():
     from hipdyn import lubrication
-    from hipdyn.contact import laws
+    from hipdyn.contact import law_codes as laws
 
     assert (laws.FILM_COEFFICIENT, laws.FILM_SPEED_EXPONENT, laws.FILM_LOAD_EXPONENT) == (
         lubrication.HD_COEFFICIENT, lubrication.HD_SPEED_EXPONENT, lubrication.HD_LOAD_EXPONENT)

@@ -33,7 +33,7 @@ import math
 import numba
 
 from hipdyn.cells import cap_candidates
-from hipdyn.contact.laws import (
+from hipdyn.contact.law_kernels import (
     friction_coefficient,
     normal_force,
     tangential_damping_coefficient,

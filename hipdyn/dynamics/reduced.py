@@ -51,7 +51,7 @@ from hipdyn.layout import (
     OBS_DISLOCATION,
     OBS_PENETRATION,
 )
-from hipdyn.microseparation import lateral_spring
+from hipdyn.microseparation_spring import lateral_spring
 from hipdyn.units import M_PER_S_TO_MM_PER_S, M_TO_MM, M_TO_UM, PA_TO_MPA
 from hipdyn.wear.archard import archard_step
 
