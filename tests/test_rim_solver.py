@@ -308,3 +308,36 @@ def test_head_nodes_outside_the_cup_take_no_band_pressure():
     face = np.degrees(np.arctan2(rim.tube_radius_m, rim.tube_height_m - rim.edge_radius_m))
     assert len(idx) > 100
     assert theta.max() < face + 2.0, theta.max()
+
+
+def test_the_rim_law_is_stored_and_read_back(tmp_path, monkeypatch):
+    """The fitted rim law is stored in the kernel cache's keyed folder: a later process
+    reads the same numbers instead of five band solves (0.33 s of CPU per run); a foreign
+    or damaged file is refitted and replaced."""
+    from hipdyn import jitcache
+    from hipdyn.contact import rim_solver as rs
+
+    monkeypatch.setattr(jitcache, "activate", lambda: tmp_path)
+    inputs = (0.01405, 1.4661, 1e-3, 0.014, 1.8e11, 0.0, 2e-4)
+    fitted = rs._cached_law.__wrapped__(*inputs)
+    files = list(tmp_path.glob("rim-law-*.json"))
+    assert len(files) == 1
+
+    def no_fit(*args, **kwargs):
+        raise AssertionError("refitted although the law was stored")
+
+    monkeypatch.setattr(rs, "fit_rim_law", no_fit)
+    assert rs._cached_law.__wrapped__(*inputs) == fitted
+    # other inputs under the same name (a hash collision, a hand-edited file): refitted
+    import json
+
+    record = json.loads(files[0].read_text())
+    record["inputs"][3] = float(1.0).hex()
+    record["stiffness_N_per_m_pow"] *= 2.0
+    files[0].write_text(json.dumps(record))
+    monkeypatch.undo()
+    monkeypatch.setattr(jitcache, "activate", lambda: tmp_path)
+    assert rs._cached_law.__wrapped__(*inputs) == fitted
+    files[0].write_text("{not json")
+    assert rs._cached_law.__wrapped__(*inputs) == fitted
+    assert rs._cached_law.__wrapped__(*inputs[:-1], 5e-4) != fitted

@@ -36,13 +36,14 @@ law of the rim contact for the dynamics.
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
+import json
 import math
 from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import brentq
-from scipy.special import ellipe, ellipkm1
 
 from hipdyn.contact.halfspace import ContactSolution, FoundationSolver, HalfSpaceSolver
 from hipdyn.contact.rim import (
@@ -104,6 +105,11 @@ def hertz_ellipse(curv_a: float, curv_b: float, force_N: float, estar_Pa: float
     """
     if not 0.0 < curv_a <= curv_b:
         raise ValueError("hertz_ellipse needs 0 < A <= B")
+    # scipy.optimize costs 0.8 s to import: only where a rim is solved (a run whose rim law
+    # is stored, rim_law, needs neither)
+    from scipy.optimize import brentq
+    from scipy.special import ellipe, ellipkm1
+
     ratio = curv_b / curv_a
     if ratio < 1.0 + 1e-9:
         a = (3.0 * force_N / (8.0 * estar_Pa * curv_a)) ** (1.0 / 3.0)    # R = 1/(2A)
@@ -263,6 +269,8 @@ def head_at_separation(rim: CupRim, head_radius_m: float, separation_m: float,
 
     ``|e|`` grows monotonically with γ from the clearance at the tangent point.
     """
+    from scipy.optimize import brentq
+
     def excess(gamma):
         return np.linalg.norm(head_on_edge(rim, head_radius_m, gamma, w)) - separation_m
 
@@ -440,10 +448,43 @@ def fit_rim_law(solver: RimSolver, loads_N=FIT_LOADS_N,
     return RimLaw(law.stiffness_N_per_m_pow, law.exponent, err)
 
 
+#: the stored laws' file names in the kernel cache's keyed folder (rim_solver.py is among
+#: the sources that key it, so an edit to the solver or its fit starts an empty folder)
+_STORED_LAW = "rim-law-{}.json"
+
+
 @lru_cache(maxsize=32)
 def _cached_law(r_cup, half_angle, r_edge, r_head, estar, kef, separation) -> RimLaw:
+    """The fitted law, read from the kernel cache's folder when a run stored it there.
+
+    The fit costs five band solves and the first Python calls of the compiled rim
+    contact (about 0.7 s with scipy.optimize's import, which a stored law skips:
+    more than the whole dynamics of a one-cycle run).  The file holds the fitted
+    numbers, keyed by the exact inputs; an unreadable or foreign file is refitted.
+    """
+    from hipdyn.atomic import write_text_atomic
+    from hipdyn.errors import HipdynError
+    from hipdyn.jitcache import activate
+
+    inputs = (r_cup, half_angle, r_edge, r_head, estar, kef, separation)
+    key = hashlib.sha256(repr(tuple(float(x).hex() for x in inputs)).encode()).hexdigest()[:24]
+    path = activate() / _STORED_LAW.format(key)
+    try:
+        stored = json.loads(path.read_text(encoding="utf-8"))
+        if stored.get("inputs") == [float(x).hex() for x in inputs]:
+            return RimLaw(float(stored["stiffness_N_per_m_pow"]), float(stored["exponent"]),
+                          float(stored["fit_error"]))
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        pass
     rim = CupRim(np.array([0.0, 0.0, 1.0]), r_cup, half_angle, r_edge)
-    return fit_rim_law(RimSolver(rim, r_head, estar, kef), separation_m=separation)
+    law = fit_rim_law(RimSolver(rim, r_head, estar, kef), separation_m=separation)
+    record = {"inputs": [float(x).hex() for x in inputs],
+              "stiffness_N_per_m_pow": law.stiffness_N_per_m_pow, "exponent": law.exponent,
+              "fit_error": law.fit_error}
+    # a cache that cannot be written only costs the fit next time
+    with contextlib.suppress(OSError, HipdynError):
+        write_text_atomic(path, json.dumps(record))
+    return law
 
 
 def rim_solver(case) -> RimSolver:
@@ -466,7 +507,7 @@ def rim_law(case, separation_m: float | None = None) -> RimLaw:
     for the founding case K falls from 1.96e11 to 0.75e11 N/m^1.5 between 0.2 and
     2 mm, while m stays 1.50–1.52.  The rim is axisymmetric about the cup axis, so
     the law does not depend on the cup's orientation; it is fitted with the axis z.
-    Cost: five band solves, ~0.2 s.
+    Cost: five band solves, ~0.2 s, once per inputs: the law is stored (`_cached_law`).
     """
     s = rim_solver(case)
     sep = REFERENCE_SEPARATION_M if separation_m is None else float(separation_m)
