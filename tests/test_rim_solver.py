@@ -332,7 +332,7 @@ def test_the_rim_law_is_stored_and_read_back(tmp_path, monkeypatch):
     import json
 
     record = json.loads(files[0].read_text())
-    record["inputs"][3] = float(1.0).hex()
+    record["inputs"][3] = 1.0.hex()
     record["stiffness_N_per_m_pow"] *= 2.0
     files[0].write_text(json.dumps(record))
     monkeypatch.undo()
