@@ -252,6 +252,25 @@ def build_summary(o: RunOutcome, warnings: list[str]) -> dict:
 
 # ---- one update ----------------------------------------------------------------------
 
+def deepest_node_rate(surface, increment_m: np.ndarray) -> float:
+    """The per-cycle wear increment [m] of the surface's deepest node (after the update).
+
+    The linear wear rate is the rate of the linear wear the rows report beside it (the
+    deepest node's depth), so that the rates summed over the updates' intervals give it.
+    The largest increment of the field is another node's whenever the wear front moves
+    (``max_node_rate_*``): on the founding default it overstates the deepest node's rate
+    by 3 % (cup) and 6 % (head) over 2 Mc, and at a re-run of the dynamics it jumps when
+    the largest increment moves to another node (mom-cocrmo at 2.55 Mc: +4.7 % where the
+    deepest node's rate moved +0.35 % and the volumetric rate +0.05 %).  Before any
+    depth (the first update of a fake surface) the largest increment's node stands in.
+    """
+    if not len(increment_m):
+        return 0.0
+    depth = surface.depth_m
+    node = int(np.argmax(depth)) if np.any(depth > 0.0) else int(np.argmax(increment_m))
+    return float(increment_m[node])
+
+
 def history_row(material, head, cup, step, st) -> dict:
     """wear_history.csv's row after an update: cumulative wear, this update's rates, and
     the measured cycles' sliding and peak force (the schedule adds its own columns)."""
@@ -268,8 +287,12 @@ def history_row(material, head, cup, step, st) -> dict:
             float(inc_head @ h.areas_m2) * CYCLES_PER_MC * M3_TO_MM3,
         "volumetric_rate_cup_mm3_per_Mc":
             float(inc_cup @ c.areas_m2) * CYCLES_PER_MC * M3_TO_MM3,
-        "linear_rate_head_um_per_Mc": float(inc_head.max(initial=0)) * CYCLES_PER_MC * M_TO_UM,
-        "linear_rate_cup_um_per_Mc": float(inc_cup.max(initial=0)) * CYCLES_PER_MC * M_TO_UM,
+        "linear_rate_head_um_per_Mc": deepest_node_rate(h, inc_head) * CYCLES_PER_MC * M_TO_UM,
+        "linear_rate_cup_um_per_Mc": deepest_node_rate(c, inc_cup) * CYCLES_PER_MC * M_TO_UM,
+        "max_node_rate_head_um_per_Mc": float(inc_head.max(initial=0)) * CYCLES_PER_MC
+        * M_TO_UM,
+        "max_node_rate_cup_um_per_Mc": float(inc_cup.max(initial=0)) * CYCLES_PER_MC
+        * M_TO_UM,
         "sliding_distance_mm_per_cycle":
             float(np.mean([m.stats["sliding_distance_m"] for m in measured])) * 1e3,
         "peak_contact_force_N": float(max(m.stats["peak_contact_force_N"] for m in measured)),

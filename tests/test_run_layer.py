@@ -87,6 +87,20 @@ def test_history_row_rates_and_multi_cycle_mean():
     assert row["peak_contact_force_N"] == 1002.0
 
 
+def test_the_linear_rate_is_the_deepest_nodes():
+    """The history's linear rate is the rate of the linear wear beside it (the deepest node),
+    not the field's largest increment, which sits on the moving wear front: over updates
+    whose deepest node stays put, the rates times the intervals add up to the linear wear."""
+    head, cup = _Surface(4), _Surface(4)
+    st = RunState(update=2, mc_done=0.5, measured=[_cycle(0)])
+    cup.depth_m = np.array([5e-6, 1e-6, 0.0, 0.0])        # node 0 deepest
+    step = Step(np.zeros(4), np.array([1e-12, 3e-12, 0, 0]), 0.25)
+    row = history_row(Case().material, head, cup, step, st)
+    assert row["linear_rate_cup_um_per_Mc"] == pytest.approx(1.0, rel=1e-12, abs=0)
+    assert row["max_node_rate_cup_um_per_Mc"] == pytest.approx(3.0, rel=1e-12, abs=0)
+    assert row["linear_rate_head_um_per_Mc"] == 0.0
+
+
 def test_run_figures_and_edge_loading_over_several_cycles():
     cycles = [_cycle(k) for k in range(3)]
     outcome = RunOutcome(Case(), _Gait(), _Surface(4), _Surface(4), [], {
