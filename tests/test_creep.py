@@ -296,6 +296,43 @@ def test_creep_relaxes_the_solved_pressure(pe_case):
     assert crept.contact_area_m2 > 1.03 * unworn.contact_area_m2
 
 
+def test_the_cup_map_made_once_per_solve_equals_mapping_every_row(pe_case, iso_gait):
+    """Between solves every row maps the same field (p = p_unit F) onto the cup's fixed
+    nodes, so the cycle makes that map once per solve and scales it by the row's force:
+    the cup's wear, sliding, cross-shear and creep stress equal mapping every row afresh
+    (what the cycle did until 2026-12-24) to rounding; a map kept across solves is far off.
+    Also the compiled creep sum against its closed form."""
+    from hipdyn.wear.deposit import add_power
+    from hipdyn.wear.solved import CycleKinematics, SolvedWear
+    from hipdyn.wear.surface import surfaces_for
+
+    case = pe_case.replace(wear={"mesh_level": 5})
+    kin = CycleKinematics.quasistatic(iso_gait, 120, case.geometry.radial_clearance_m)
+    out = []
+    for reuse in (True, False):
+        head, cup = surfaces_for(case)
+        solver = SolvedWear(case, head, cup, cells=32, solve_every=6)
+        solver.reuse_cup_map = reuse
+        out.append(solver.cycle(kin))
+    fast, ref = out
+    assert ref.cup_dh_m.max() > 0 and ref.cup_creep_stress_Pa.max() > 0
+    for name in ("cup_dh_m", "cup_slide_m", "cup_cross_shear", "cup_creep_stress_Pa",
+                 "head_dh_m"):
+        a, b = getattr(fast, name), getattr(ref, name)
+        np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-12 * np.abs(b).max(),
+                                   err_msg=name)
+
+    rng = np.random.default_rng(5)
+    areas, val, cosn = rng.uniform(1e-7, 2e-7, 50), rng.uniform(0, 2e7, 30), rng.uniform(
+        0.5, 1.0, 30)
+    idx = rng.permutation(50)[:30]
+    acc = np.zeros(50)
+    add_power(acc, areas, idx, val, cosn, 30, 1500.0, 1e-3, 1.161)
+    want = np.zeros(50)
+    want[idx] = (val * 1500.0 / np.sum(areas[idx] * val * cosn)) ** 1.161 * 1e-3
+    np.testing.assert_allclose(acc, want, rtol=1e-13, atol=0)
+
+
 # ---- counterface roughness ------------------------------------------------------------
 
 def test_counterface_law_closed_form():

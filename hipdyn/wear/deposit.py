@@ -12,7 +12,7 @@ import numba
 
 from hipdyn.wear.laws import severity_at
 
-__all__ = ["deposit", "node_pressure"]
+__all__ = ["add_power", "deposit", "node_pressure"]
 
 
 @numba.njit(cache=True)
@@ -117,3 +117,24 @@ def deposit(dirs, rot, areas, idx, val, cosn, m, force, ve, om, r_head, dt, work
         if pt > pmax:
             pmax = pt
     return pmax
+
+
+@numba.njit(cache=True)
+def add_power(acc, areas, idx, val, cosn, m, force, dt, exponent):
+    """Add ``p^n Δt`` at the nodes ``idx[:m]`` (the liner's creep sum), their pressures
+    scaled as :func:`deposit` scales them (to carry ``force`` along n).
+
+    Compiled: on the wide polyethylene patch (thousands of cup nodes per row) the numpy
+    form cost 0.7 ms a row, 18 of the 94 s of a 1-Mc mop-uhmwpe run.
+    """
+    if m <= 0:
+        return
+    total = 0.0
+    for j in range(m):
+        total += areas[idx[j]] * val[j] * cosn[j]
+    if total <= 0.0:
+        return
+    scale = force / total
+    for j in range(m):
+        acc[idx[j]] += (val[j] * scale) ** exponent * dt
+

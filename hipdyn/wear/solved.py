@@ -47,7 +47,7 @@ from hipdyn.contact.rim_nodes import band_nodes
 from hipdyn.contact.rim_solver import RimSolution, RimSolver
 from hipdyn.params import Case
 from hipdyn.wear.creep import CREEP_LAWS, NoCreep, equivalent_stress
-from hipdyn.wear.deposit import deposit, node_pressure
+from hipdyn.wear.deposit import add_power, deposit, node_pressure
 from hipdyn.wear.kinematics import (  # noqa: F401  (re-exported: callers read them here)
     MIN_FORCE_N,
     CycleKinematics,
@@ -153,6 +153,9 @@ class SolvedWear:
         self._solver = None
         self._warm = None
         self._reach = None
+        #: map each solved field onto the cup's nodes once per solve (False: once per row,
+        #: the reference the tests compare with)
+        self.reuse_cup_map = True
         self.solve_seconds = 0.0
         self.solves = 0
         self.tol = CYCLE_TOLERANCE
@@ -366,6 +369,9 @@ class SolvedWear:
         idx = np.empty(max(nh, nc), dtype=np.int64)
         val = np.empty(max(nh, nc))
         cosn = np.empty(max(nh, nc))
+        cup_idx = np.empty(nc, dtype=np.int64)
+        cup_unit, cup_val, cup_cos = np.empty(nc), np.empty(nc), np.empty(nc)
+        cup_nodes = -1
         eye = np.eye(3)
         m = len(kin.time_s)
         peak_p = np.zeros(m)
@@ -432,6 +438,7 @@ class SolvedWear:
                     e_peak = np.array(rim.touching_centre_m, dtype=float)
                 continue
             if solved is None or loaded % self.solve_every == 0:
+                cup_nodes = -1                   # the cup's node map of the new field
                 grid, sol, e = self.solve(kin.normal[j], kin.rotation[j], f, grids)
                 # nodes beyond the loaded cells (plus the interpolation's reach) read p = 0
                 x = grid.centres_m()
@@ -458,21 +465,39 @@ class SolvedWear:
                     (cup, eye, dh_cup, sl_cup, tn_cup, sv_cup, band_cup),
                     (head, rot, dh_head, sl_head, tn_head, sv_head, band_head)):
                 is_head = surf is head
-                nl = r.T @ grid.normal           # the cap's axis in the surface's frame
-                near = cells[surf.name].candidates[:cap_candidates(
-                    cells[surf.name], nl[0], nl[1], nl[2], cos_min,
-                    math.sqrt(1.0 - cos_min * cos_min))]
-                cnt = node_pressure(surf.directions, near, r, e, grid.normal,
-                                     grid.t1, grid.t2, p,
-                                     grid.dx_m, half, g.cup_radius_m, g.head_radius_m,
-                                     is_head, cos_min, idx, val, cosn)
-                pm = deposit(surf.directions, r, surf.areas_m2, idx, val, cosn, cnt, f, ve, om,
-                              g.head_radius_m, dt, dh, sl, tn, band[0], band[1], sv,
-                              band[2])
+                if not self.reuse_cup_map:
+                    cup_nodes = -1               # the reference: every row maps afresh
+                if is_head or cup_nodes < 0:
+                    nl = r.T @ grid.normal           # the cap's axis in the surface's frame
+                    near = cells[surf.name].candidates[:cap_candidates(
+                        cells[surf.name], nl[0], nl[1], nl[2], cos_min,
+                        math.sqrt(1.0 - cos_min * cos_min))]
+                if is_head:
+                    cnt = node_pressure(surf.directions, near, r, e, grid.normal,
+                                        grid.t1, grid.t2, p,
+                                        grid.dx_m, half, g.cup_radius_m, g.head_radius_m,
+                                        True, cos_min, idx, val, cosn)
+                    at, pv, cs = idx, val, cosn
+                else:
+                    # the cup's nodes do not move: until the next solve every row maps the
+                    # same field (p = p_unit f) onto the same nodes, so the map is made once
+                    # per solve and scaled by the row's force (mop-uhmwpe: 26 000 cup maps
+                    # a run, 0.15 ms each, where there are 3 250 solves)
+                    if cup_nodes < 0:
+                        cup_nodes = node_pressure(surf.directions, near, r, e, grid.normal,
+                                                  grid.t1, grid.t2, p_unit, grid.dx_m, half,
+                                                  g.cup_radius_m, g.head_radius_m, False,
+                                                  cos_min, cup_idx, cup_unit, cup_cos)
+                    cnt = cup_nodes
+                    np.multiply(cup_unit[:cnt], f, out=cup_val[:cnt])
+                    at, pv, cs = cup_idx, cup_val, cup_cos
+                pm = deposit(surf.directions, r, surf.areas_m2, at, pv, cs, cnt, f, ve, om,
+                             g.head_radius_m, dt, dh, sl, tn, band[0], band[1], sv,
+                             band[2])
                 if not is_head:
                     peak_p[j] = pm
                     if pn_cup is not None:
-                        _add_power(pn_cup, surf.areas_m2, idx, val, cosn, cnt, f, dt, creep_n)
+                        add_power(pn_cup, surf.areas_m2, at, pv, cs, cnt, f, dt, creep_n)
         # each surface's law turns work, sliding and cross-shear into depth
         cs_head, cs_cup = cross_shear_ratio(tn_head), cross_shear_ratio(tn_cup)
         # surface damage: a node that has worn severely keeps wearing severely under the
@@ -555,15 +580,3 @@ def support_cos(support_m: float, r_map_m: float) -> float:
     """
     rho = min(max(float(support_m) / float(r_map_m), 0.0), 1.0)
     return math.sqrt(1.0 - rho * rho)
-
-
-def _add_power(acc, areas, idx, val, cosn, cnt: int, force: float, dt: float,
-               exponent: float) -> None:
-    """Add ``p^n Δt`` at the nodes ``idx[:cnt]``, their pressures scaled as
-    :func:`hipdyn.wear.deposit.deposit` scales them (to carry ``force`` along n)."""
-    if cnt <= 0:
-        return
-    nodes = idx[:cnt]
-    total = float(areas[nodes] @ (val[:cnt] * cosn[:cnt]))
-    if total > 0.0:
-        acc[nodes] += (val[:cnt] * (force / total)) ** exponent * dt
