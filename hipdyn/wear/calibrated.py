@@ -91,8 +91,11 @@ REACH_CELLS = 112
 #: converges far faster than the field the tolerance measures: on 400 λ solves of the
 #: founding cup worn 0.58 Mc the approach at 1e-2 is within 5e-4 (median 1e-4) of the
 #: one at 1e-4, for 12.1 FFT convolutions a solve instead of 21.9 (the frictionless
-#: default's figures moved by at most 0.008 %; benchmarks/bench_run_profile.py)
-SCALE_TOLERANCE = 1e-2
+#: default's figures moved by at most 0.008 %; benchmarks/bench_run_profile.py).  At 5e-2
+#: (2026-12-24), on 200 λ solves of the founding cup worn 1.66 Mc: within 1.7e-3 (median
+#: 5e-4) of the approach at 1e-4, 9.6 convolutions a solve instead of 12.5; the default's
+#: tables 9.96 -> 7.51 s of CPU, its figures moved by at most 7e-5
+SCALE_TOLERANCE = 5e-2
 #: λ is kept within [1/LIMIT, LIMIT] (a solve that fails to load a node leaves 1)
 SCALE_LIMIT = 5.0
 
