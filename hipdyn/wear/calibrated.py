@@ -60,8 +60,12 @@ __all__ = ["FIT_FRACTIONS", "MAP_CELLS", "MAP_HALF_RANGE", "WornContactTable", "
 
 #: forces the curve is fitted on, as fractions of the cycle's peak force
 FIT_FRACTIONS = (0.05, 0.1, 0.2, 0.4, 0.7, 1.0, 1.3)
-#: pressure tolerance of the table's solves
-TABLE_TOLERANCE = 1e-5
+#: pressure tolerance of the table's curve solves: the cycle's own (1e-5 until 2026-12-24).
+#: On 84 curve solves of the founding cup worn 1.66 Mc, against solves at 1e-6: the approach
+#: within 3.6e-5 and the curve's local exponents within 2.8e-4 at 1e-3 (2.4e-7 and 9.5e-7
+#: at 1e-5), for 16.6 convolutions a solve instead of 26.0; the default's figures moved by
+#: less than 5e-7
+TABLE_TOLERANCE = 1e-3
 #: map nodes per side (odd: the centre node is n_j)
 MAP_CELLS = 9
 #: half range of the map in gnomonic coordinates (0.35 ≈ 19°: friction swung the
@@ -381,7 +385,7 @@ def build_table(solver: SolvedWear, kin: CycleKinematics, rows: int = 50) -> Wor
     ref = FIT_FRACTIONS.index(SCALE_FRACTION)
     k = MAP_CELLS // 2
     out = {key: [] for key in ("phase", "n", "tan", "ld", "lf", "s", "l")}
-    # once per update: solve tighter than along the cycle (the curve's slope needs it)
+    # at most the cycle's tolerance (TABLE_TOLERANCE: the curve's slope reads these solves)
     saved_tol, solver.tol = solver.tol, min(solver.tol, TABLE_TOLERANCE)
     # λ's own solver (its warm starts are its own), on the curve's grid
     scaler = SolvedWear(solver.case, solver.head, solver.cup, cells=solver.cells,
