@@ -40,9 +40,10 @@ def _rhs_force(sim, t, e):
     return -st["normal_force_N"] * sim.scratch.normal.copy()
 
 
-def _check_against_solver(case, gait, head, cup, kin, solver, picks):
-    # the table as the runner builds it for the dynamics
-    table = worn_table(build_table(solver, kin, rows=TABLE_ROWS))
+def _check_against_solver(case, gait, head, cup, kin, solver, picks, built=None):
+    # the table as the runner builds it for the dynamics (or the one already ``built``)
+    table = worn_table(built if built is not None else build_table(solver, kin,
+                                                                    rows=TABLE_ROWS))
     sim = Simulation(case, gait, head, cup, table=table, compile_now=False)
     sim.memory["in_contact"] = True
     sim.memory["impact_velocity_m_per_s"] = 1.0
@@ -572,6 +573,7 @@ def test_table_follows_the_solver_on_a_crept_liner_pocket(iso_gait):
     assert np.exp(table.log_approach[k][-1]) == pytest.approx(np.linalg.norm(e) - s, rel=0.02,
                                                                abs=0)
     loaded = np.flatnonzero(kin.force_N > 1000.0)
-    errors = _check_against_solver(case, iso_gait, head, cup, kin, solver, loaded[1::6])
+    errors = _check_against_solver(case, iso_gait, head, cup, kin, solver, loaded[1::6],
+                                   built=table)
     print("RHS vs solver, crept xlpe pocket:", np.round(errors * 100, 2), "%")
     assert np.median(errors) < 0.15 and errors.max() < 0.25, errors
