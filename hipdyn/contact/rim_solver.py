@@ -466,19 +466,21 @@ def _cached_law(r_cup, half_angle, r_edge, r_head, estar, kef, separation) -> Ri
     from hipdyn.errors import HipdynError
     from hipdyn.jitcache import activate
 
-    inputs = (r_cup, half_angle, r_edge, r_head, estar, kef, separation)
-    key = hashlib.sha256(repr(tuple(float(x).hex() for x in inputs)).encode()).hexdigest()[:24]
+    # the exact inputs, as hexadecimal floats (the file name's key and the record's check)
+    inputs = [float(x).hex() for x in (r_cup, half_angle, r_edge, r_head, estar, kef,
+                                       separation)]
+    key = hashlib.sha256(repr(tuple(inputs)).encode()).hexdigest()[:24]
     path = activate() / _STORED_LAW.format(key)
     try:
         stored = json.loads(path.read_text(encoding="utf-8"))
-        if stored.get("inputs") == [float(x).hex() for x in inputs]:
+        if stored.get("inputs") == inputs:
             return RimLaw(float(stored["stiffness_N_per_m_pow"]), float(stored["exponent"]),
                           float(stored["fit_error"]))
     except (OSError, ValueError, KeyError, TypeError, AttributeError):
         pass
     rim = CupRim(np.array([0.0, 0.0, 1.0]), r_cup, half_angle, r_edge)
     law = fit_rim_law(RimSolver(rim, r_head, estar, kef), separation_m=separation)
-    record = {"inputs": [float(x).hex() for x in inputs],
+    record = {"inputs": inputs,
               "stiffness_N_per_m_pow": law.stiffness_N_per_m_pow, "exponent": law.exponent,
               "fit_error": law.fit_error}
     # a cache that cannot be written only costs the fit next time
