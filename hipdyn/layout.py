@@ -66,6 +66,8 @@ PARAMS = np.dtype([
     ("stribeck_velocity_m_per_s", "f8"),
     ("stribeck_exponent", "f8"),
     ("regularisation_velocity_m_per_s", "f8"),
+    ("stick_elastic", "?"),                      # the elastic stick (hipdyn.contact.stick)
+    ("tangential_stiffness_ratio", "f8"),        # its κ = k_t / k_n
     ("ambrosio_v0_m_per_s", "f8"),
     ("ambrosio_v1_m_per_s", "f8"),
     ("threlfall_v0_m_per_s", "f8"),
@@ -133,6 +135,14 @@ MEMORY = np.dtype([
     ("slip_speed_prev_m_per_s", "f8"),   # at the previous accepted step (trapezoid rule)
     ("normal_force_prev_N", "f8"),
     ("on_rim", "?"),                     # in contact with the rim edge at the last step
+    # the elastic stick's spring (hipdyn.contact.stick): the head's material point (femur
+    # frame, from the head centre) and the cup's (pelvis frame, from the cup centre)
+    ("anchored", "?"),
+    ("anchor_head_x_m", "f8"), ("anchor_head_y_m", "f8"), ("anchor_head_z_m", "f8"),
+    ("anchor_cup_x_m", "f8"), ("anchor_cup_y_m", "f8"), ("anchor_cup_z_m", "f8"),
+    # the pendulum stiffness per unit force of the worn-gap table at the last step [1/m]
+    # (hipdyn.contact.table_law.pendulum_curvature; 0: the sphere's 1/|e|)
+    ("pendulum_curvature_per_m", "f8"),
 ], align=True)
 
 #: per-cycle accumulators (reset at the start of each cycle)
@@ -212,6 +222,9 @@ CONTACT_STATE = np.dtype([
     # read only there; a record field, not a Scratch array: a longer Scratch tuple costs
     # reference counting on every call that takes it)
     ("cup_direction_x", "f8"), ("cup_direction_y", "f8"), ("cup_direction_z", "f8"),
+    # the elastic stick: k_t [N/m] and the friction cap µ F_N [N] at this state
+    ("tangential_stiffness_N_per_m", "f8"),
+    ("friction_limit_N", "f8"),
 ], align=True)
 
 #: Work arrays (no allocation in the hot loop).  Pelvis frame: femur ``rotation``

@@ -120,6 +120,11 @@ class Friction:
     stribeck_velocity_m_per_s: float = 0.01
     stribeck_exponent: float = 2.0
     regularisation_velocity_m_per_s: float = 1e-3
+    #: the zero-slip end of the Stribeck and lubricated laws (hipdyn.contact.laws.STICK_LAWS):
+    #: "elastic" (the contact's tangential compliance) or "regularised" (tanh(v/v_ε))
+    stick: str = "elastic"
+    #: multiplier on the elastic stick's tangential stiffness k_t = κ k_n [−]
+    stick_stiffness_scale: float = 1.0
     ambrosio_v0_m_per_s: float = 1e-4
     ambrosio_v1_m_per_s: float = 1e-3
     threlfall_v0_m_per_s: float = 1e-3

@@ -36,6 +36,7 @@ from hipdyn.contact.laws import (
     HertzContact,
     damping_from_case,
     foundation_modulus,
+    stick_from_case,
 )
 from hipdyn.contact.rim import CupRim
 from hipdyn.contact.rim_solver import rim_law as solved_rim_law
@@ -152,6 +153,7 @@ def kernel_params(case: Case, model: HipModel, worn: bool, wear_on: bool,
     HertzContact.from_case(case).write_params(p)
     damping_from_case(case).write_params(p)
     FrictionLaw.from_case(case).write_params(p)
+    stick_from_case(case).write_params(p)
     p["impact_velocity_floor_m_per_s"] = case.contact.impact_velocity_floor_m_per_s
     p["worn"] = worn
     p["wear_on"] = wear_on

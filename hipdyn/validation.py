@@ -11,7 +11,7 @@ this module).
 
 from __future__ import annotations
 
-from hipdyn.contact.laws import DAMPING, FRICTION_LAWS, NORMAL_CONTACT
+from hipdyn.contact.laws import DAMPING, FRICTION_LAWS, NORMAL_CONTACT, STICK_LAWS
 from hipdyn.couples import Material, check_transition
 from hipdyn.errors import CaseError
 from hipdyn.errors import unknown_name as _unknown
@@ -96,6 +96,9 @@ def validate(case):
              f"contact.initial_gap_m = {c.initial_gap_m}: must be in [0, radial clearance)")
     _require(f.law in FRICTION_LAWS, _unknown("friction law", f.law, FRICTION_LAWS,
                                               "friction.law"))
+    _require(f.stick in STICK_LAWS, _unknown("stick law", f.stick, STICK_LAWS, "friction.stick"))
+    _require(0 < f.stick_stiffness_scale <= 1e3,
+             f"friction.stick_stiffness_scale = {f.stick_stiffness_scale}: must be in (0, 1000]")
     _require(0 <= f.kinetic_coefficient <= f.static_coefficient <= 2,
              f"friction: need 0 <= kinetic ({f.kinetic_coefficient}) <= static "
              f"({f.static_coefficient}) <= 2")

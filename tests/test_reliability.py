@@ -189,8 +189,10 @@ def test_step_budget_names_the_cause(tmp_path):
 
     The head sticks (and so meets the regularisation's slope) when its tangential mode is
     lightly damped: with the default critical damping it slides through the cycle within
-    the budget, so the case sets the old ζ_t = 0.01."""
-    case = Case().replace(friction={"regularisation_velocity_m_per_s": 1e-9},
+    the budget, so the case sets the old ζ_t = 0.01; and the elastic stick (the default)
+    does not meet the slope at all, so the case asks for the regularised one."""
+    case = Case().replace(friction={"regularisation_velocity_m_per_s": 1e-9,
+                                    "stick": "regularised"},
                           contact={"tangential_damping_ratio": 0.01},
                           integrator={"max_steps_per_cycle": 20_000}, wear={"enabled": False})
     proc = subprocess.run([sys.executable, "-m", "hipdyn.cli", "run", "--no-wear", "--out",

@@ -15,7 +15,7 @@ from quasistatic_oracle import quasistatic_running_in
 
 from hipdyn.contact.kernel import effective_clearance
 from hipdyn.contact.laws import HertzContact
-from hipdyn.contact.table_law import table_contact
+from hipdyn.contact.table_law import pendulum_curvature, table_contact
 from hipdyn.dynamics import head_rhs
 from hipdyn.layout import N_COLUMNS, TIMESERIES_COLUMNS
 from hipdyn.params import Case
@@ -130,6 +130,11 @@ def test_unworn_table_reproduces_hertz(case, iso_gait):
         # grid), so at Hertz's δ the table's force is up to 2.8 % below K δ^1.5
         assert np.linalg.norm(force) == pytest.approx(f, rel=0.03, abs=0)
         assert force @ n / np.linalg.norm(force) == pytest.approx(-1.0, abs=1e-9)
+        # the unworn sphere's pendulum: stiffness F/|e| (the tangential damping's 1/|e|)
+        tb = sim.table
+        curvature = pendulum_curvature(float(kin.time_s[j]), tb.period_s, *e, *n, tb.phase_s,
+                                       tb.rows, tb.levels, tb.cells)
+        assert curvature * np.linalg.norm(e) == pytest.approx(1.0, rel=0.02, abs=0)
 
 
 def test_a_degenerate_row_is_repaired_to_a_bounded_law():
@@ -577,3 +582,43 @@ def test_table_follows_the_solver_on_a_crept_liner_pocket(iso_gait):
                                    built=table)
     print("RHS vs solver, crept xlpe pocket:", np.round(errors * 100, 2), "%")
     assert np.median(errors) < 0.15 and errors.max() < 0.25, errors
+    _check_pendulum(kin, worn_table(table), loaded[1::6], solver)
+
+
+def _check_pendulum(kin, tb, picks, solver):
+    """The table's pendulum stiffness (what the tangential damping is critical for) is its
+    own force's tangential derivative, and a conforming pocket's is several times the
+    sphere's ``F/|e|``: measured on the 5.5-Mc pocket 15–110 µm of pendulum length
+    against |e| = 310–335 µm (the solver's, from tangentially turned placements: 35–100 µm)."""
+    lengths = []
+    for j in picks:
+        t, f = float(kin.time_s[j]), float(kin.force_N[j])
+        solver._warm = None
+        solver._reach = None
+        _, _, e = solver.solve(kin.normal[j], kin.rotation[j], f)
+        size, _, *m = table_contact(t, tb.period_s, *e, tb.phase_s, tb.rows, tb.levels, tb.cells)
+        m = np.array(m)
+        curvature = pendulum_curvature(t, tb.period_s, *e, *m, tb.phase_s, tb.rows, tb.levels,
+                                       tb.cells)
+        # an independent central difference of the table's force along two tangents of m
+        a = np.array([0.0, 0.0, 1.0]) if abs(m[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        u1 = a - (a @ m) * m
+        u1 /= np.linalg.norm(u1)
+        tangents = (u1, np.cross(m, u1))
+        columns = []
+        for u in tangents:
+            plus = table_contact(t, tb.period_s, *(e + 3e-7 * u), tb.phase_s, tb.rows,
+                                 tb.levels, tb.cells)
+            minus = table_contact(t, tb.period_s, *(e - 3e-7 * u), tb.phase_s, tb.rows,
+                                  tb.levels, tb.cells)
+            columns.append((plus[0] * np.array(plus[2:]) - minus[0] * np.array(minus[2:]))
+                           / 6e-7 / size)
+        block = np.array([[w @ c for c in columns] for w in tangents])
+        top = np.linalg.eigvalsh(0.5 * (block + block.T)).max()
+        if top <= 0.0:
+            assert curvature == 0.0
+            continue
+        assert curvature == pytest.approx(top, rel=0.05, abs=0)
+        lengths.append(1.0 / curvature / np.linalg.norm(e))
+    print("pendulum length / |e| on the crept pocket:", np.round(lengths, 3))
+    assert max(lengths) < 0.5, lengths

@@ -41,6 +41,7 @@ from hipdyn.contact.law_kernels import (
 )
 from hipdyn.contact.lookup import depth_lookup, head_depth_lookup
 from hipdyn.contact.rim import ON_EDGE, ON_SPHERE, rim_contact
+from hipdyn.contact.stick import stick_force
 from hipdyn.contact.table_law import table_contact
 
 
@@ -152,6 +153,7 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
     r_cup, rcos, rsin, r_edge = p.cup_radius_m, p.rim_cos_half_angle, p.rim_sin_half_angle, \
         p.rim_edge_radius_m
     k_rim, m_rim = p.rim_stiffness_N_per_m_pow, p.rim_exponent
+    stick_elastic, kappa = p.stick_elastic, p.tangential_stiffness_ratio
 
     ex, ey, ez = y[0], y[1], y[2]
     norm_e = math.sqrt(ex * ex + ey * ey + ez * ez)
@@ -166,6 +168,8 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
     st.slip_speed_m_per_s = 0.0
     st.friction_coefficient = 0.0
     st.rim_force_N = 0.0
+    st.tangential_stiffness_N_per_m = 0.0
+    st.friction_limit_N = 0.0
     st.rim_status = ON_SPHERE
     st.separation_m = norm_e - clear
     if norm_e < 1e-15:
@@ -284,21 +288,37 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
     vt[0], vt[1], vt[2] = sx, sy, sz
     slip = math.sqrt(sx * sx + sy * sy + sz * sz)
     st.slip_speed_m_per_s = slip
-    if slip > 0.0 and fn > 0.0:
+    if fn > 0.0 and (slip > 0.0 or stick_elastic):
         # entraining speed |ω × n| R_head / 2 (the cup is still), as hipdyn.lubrication
         wx = om[1] * nz - om[2] * ny
         wy = om[2] * nx - om[0] * nz
         wz = om[0] * ny - om[1] * nx
         u = 0.5 * rh * math.sqrt(wx * wx + wy * wy + wz * wz)
-        # the case's friction law (friction_code) reads its numbers from the record by name
-        mu = friction_coefficient(p, slip, fn, u)
-        st.friction_coefficient = mu
-        g = -mu * fn / slip
-        ft[0], ft[1], ft[2] = g * sx, g * sy, g * sz
+        kt, limit = 0.0, 0.0
+        if stick_elastic:
+            # the spring of the elastic stick, k_t = κ n F/δ, capped at the sliding µ F_N
+            kt = kappa * exponent * f_elastic / delta
+            limit = friction_coefficient(p, slip, fn, u, False) * fn
+            st.tangential_stiffness_N_per_m = kt
+            st.friction_limit_N = limit
+        if stick_elastic and mem.anchored:
+            size = stick_force(ex, ey, ez, r, mem, nx, ny, nz, kt, limit, ft)
+            st.friction_coefficient = size / fn
+        elif slip > 0.0:
+            # the case's friction law (friction_code) reads its numbers from the record by
+            # name; regularised (a new elastic stick opens at this force: hipdyn.contact.stick)
+            mu = friction_coefficient(p, slip, fn, u, True)
+            st.friction_coefficient = mu
+            g = -mu * fn / slip
+            ft[0], ft[1], ft[2] = g * sx, g * sy, g * sz
     if zt > 0.0 and fn > 0.0:
         # tangential viscous damping of the head centre, −c_t (ė − (ė·n) n), added to the
         # tangential contact force (it damps the frictionless run's pendulum mode)
-        ct = tangential_damping_coefficient(zt, fn, norm_e)
+        curvature = 1.0 / norm_e
+        if table is not None and mem.pendulum_curvature_per_m > 0.0:
+            # the worn pocket's own pendulum (measured by the observer at the last step)
+            curvature = mem.pendulum_curvature_per_m
+        ct = tangential_damping_coefficient(zt, fn, curvature)
         ft[0] -= ct * (vx - delta_dot * nx)
         ft[1] -= ct * (vy - delta_dot * ny)
         ft[2] -= ct * (vz - delta_dot * nz)

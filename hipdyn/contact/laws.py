@@ -267,6 +267,10 @@ class FrictionLaw:
     v_threlfall: float
     name = "none"
     code = FRICTION_NONE
+    #: the law's coefficient carries ``tanh(v/v_ε)`` (its low-slip end is a stick law of
+    #: :data:`STICK_LAWS`); the Ambrósio and Threlfall laws vanish at zero slip by their
+    #: published forms and keep them
+    regularised = False
 
     @classmethod
     def from_case(cls, case) -> FrictionLaw:
@@ -291,9 +295,10 @@ class FrictionLaw:
         params["ambrosio_v1_m_per_s"] = self.v1
         params["threlfall_v0_m_per_s"] = self.v_threlfall
 
-    def coefficient_at(self, slip_speed, entraining_speed, load_N):
+    def coefficient_at(self, slip_speed, entraining_speed, load_N, regularised=True):
         """µ_eff [−] at slip and entraining speeds [m/s] and loads [N] (compiled kernel;
-        arrays broadcast, the result has their shape)."""
+        arrays broadcast, the result has their shape).  ``regularised=False``: the sliding
+        coefficient without ``tanh(v/v_ε)``, what the elastic stick caps its spring at."""
         params = new_params()
         self.write_params(params)
         v, u, w = np.broadcast_arrays(*(np.asarray(x, float) for x in
@@ -301,7 +306,7 @@ class FrictionLaw:
         from hipdyn.contact.law_kernels import friction_coefficients
 
         out = friction_coefficients(params, v.ravel().copy(), w.ravel().copy(),
-                                    u.ravel().copy())
+                                    u.ravel().copy(), regularised)
         return out.reshape(v.shape)
 
     def coefficient(self, slip_speed):
@@ -319,6 +324,7 @@ class Stribeck(FrictionLaw):
 
     name = "stribeck"
     code = FRICTION_STRIBECK
+    regularised = True
 
 
 @dataclass(frozen=True)
@@ -361,6 +367,7 @@ class Lubricated(FrictionLaw):
     full_film_coefficient: float = 0.01
     name = "lubricated"
     code = FRICTION_LUBRICATED
+    regularised = True
 
     #: load of :meth:`coefficient` [N] (the founding case's peak)
     reference_load_N = 3000.0
@@ -408,6 +415,74 @@ FRICTION_LAWS = {cls.name: cls for cls in (FrictionLaw, Stribeck, Ambrosio, Thre
                                            Lubricated)}
 
 
+# ---- stick: the friction law's end at zero slip ------------------------------------------
+
+@dataclass(frozen=True)
+class RegularisedStick:
+    """Stick as the coefficient's ``tanh(v/v_ε)``: below v_ε friction is the viscous force
+    ``µ F_N v/v_ε``, so a stuck head creeps at the speed that carries the tangential load.
+
+    Contract of a stick law: a ``name`` (CASE.toml ``friction.stick``), ``from_case`` and
+    ``write_params``, which sets ``stick_elastic`` and ``tangential_stiffness_ratio`` of
+    :data:`hipdyn.layout.PARAMS`.  A stick law acts on the laws whose
+    :attr:`FrictionLaw.regularised` is set (Stribeck, lubricated) and leaves the others.
+    The viscous slope ``µ F_N/v_ε`` (3e5 N·s/m at 3 kN) is the stiffest term of the
+    head's equations whenever the head sticks: an explicit step must stay below about
+    ``2.8 m v_ε/(µ F_N)`` (4 µs).
+    """
+
+    name = "regularised"
+
+    @classmethod
+    def from_case(cls, case) -> RegularisedStick:
+        return cls()
+
+    def write_params(self, params: np.ndarray) -> None:
+        params["stick_elastic"] = False
+        params["tangential_stiffness_ratio"] = 0.0
+
+
+@dataclass(frozen=True)
+class ElasticStick:
+    """Stick as the contact's tangential compliance (the default).
+
+    While the head sticks, the head's and the cup's material points that touched are
+    joined by a tangential spring ``F_T = −k_t z_T``, z the head point's displacement
+    from the cup point in the tangent plane; ``|F_T|`` is capped at ``µ(|v_T|) F_N`` (the
+    law's sliding coefficient, without ``tanh``), and where the cap binds the head
+    slides and the cup point is dragged along at ``|z| = µ F_N/k_t``
+    (:mod:`hipdyn.contact.stick`).  ``k_t = κ k_n``, k_n the normal law's tangent
+    stiffness ``n F/δ`` and κ the ratio of tangential to normal contact stiffness of
+    the contact model (:meth:`HertzModel.tangential_stiffness_ratio`,
+    :meth:`ElasticFoundationModel.tangential_stiffness_ratio`) times
+    ``friction.stick_stiffness_scale``.  In sliding nothing depends on the slip speed's
+    size but µ itself, so the head's equations are no stiffer than the normal contact.
+    """
+
+    ratio: float
+    name = "elastic"
+
+    @classmethod
+    def from_case(cls, case) -> ElasticStick:
+        model = NORMAL_CONTACT[case.contact.model]
+        return cls(model.tangential_stiffness_ratio(case) * case.friction.stick_stiffness_scale)
+
+    def write_params(self, params: np.ndarray) -> None:
+        params["stick_elastic"] = True
+        params["tangential_stiffness_ratio"] = self.ratio
+
+
+#: the stick registry: CASE.toml ``friction.stick`` -> law
+STICK_LAWS = {cls.name: cls for cls in (ElasticStick, RegularisedStick)}
+
+
+def stick_from_case(case):
+    """The case's stick law; the regularised one for a law without ``tanh(v/v_ε)``."""
+    if not FRICTION_LAWS[case.friction.law].regularised:
+        return RegularisedStick()
+    return STICK_LAWS[case.friction.stick].from_case(case)
+
+
 # ---- normal-contact models ---------------------------------------------------------------
 
 class HertzModel:
@@ -430,6 +505,20 @@ class HertzModel:
     @staticmethod
     def peak_pressure_Pa(case, peak_force_N: float, max_penetration_m: float) -> float:
         return float(HertzContact.from_case(case).peak_pressure(peak_force_N))
+
+    @staticmethod
+    def tangential_stiffness_ratio(case) -> float:
+        """Mindlin's ``k_t/k_n = 4G*/E*`` of two elastic bodies [−].
+
+        ``k_t = 8 G* a`` with ``1/G* = (2−ν₁)/G₁ + (2−ν₂)/G₂`` and ``k_n = 2 E* a``
+        (Mindlin 1949; Johnson, Contact Mechanics, §7.2); ``2(1−ν)/(2−ν)`` for like
+        materials (0.82 at ν = 0.3).
+        """
+        m = case.material
+        inv_g = sum((2 - nu) * 2 * (1 + nu) / e for e, nu in (
+            (m.head_youngs_modulus_Pa, m.head_poisson_ratio),
+            (m.cup_youngs_modulus_Pa, m.cup_poisson_ratio)))
+        return 4.0 / inv_g / HertzContact.from_case(case).effective_modulus_Pa
 
 
 class ElasticFoundationModel:
@@ -467,6 +556,18 @@ class ElasticFoundationModel:
                          max_penetration_m: float) -> float:
         # the largest node pressure: K_ef times the largest overlap
         return cls.modulus(case) * max(max_penetration_m, 0.0)
+
+    @staticmethod
+    def tangential_stiffness_ratio(case) -> float:
+        """``k_t/k_n = (G/t)/K_ef = (1−2ν)/(2(1−ν))`` of the liner on its backing [−].
+
+        A layer of thickness t bonded to a rigid backing resists a tangential shift of
+        its surface with the shear stiffness G/t per area, and an approach with the
+        confined modulus K_ef (the head rigid): 1/6 at the polyethylenes' ν = 0.4, the
+        confined liner being far stiffer in compression than in shear.
+        """
+        nu = case.material.cup_poisson_ratio
+        return (1 - 2 * nu) / (2 * (1 - nu))
 
 
 #: ``K_ef`` [Pa/m] of a case's cup liner (the elastic-foundation law)

@@ -197,3 +197,50 @@ def table_contact(t, period, ex, ey, ez, phase, rows, levels, cells):
     # the approach of the rows that touch (one row may touch before the other)
     delta = (1.0 - w) * max(d0, 0.0) + w * max(d1, 0.0)
     return size, delta, gx / size, gy / size, gz / size
+
+
+#: the tangential step of :func:`pendulum_curvature` [m]: far below the map's node spacing
+#: (tens of µm), far above round-off of the force (1e-13 of it)
+PROBE_STEP_M = 1e-8
+
+
+@numba.njit(cache=True)
+def pendulum_curvature(t, period, ex, ey, ez, nx, ny, nz, phase, rows, levels, cells):
+    """The head's pendulum stiffness per unit force on the table's worn surfaces [1/m].
+
+    The table's force ``F m`` is the gradient of a potential, so its derivative along
+    the tangent plane of m is the stiffness that pulls a displaced head centre back
+    along the cup wall.  On the unworn sphere it is ``F/|e|`` (a pendulum of length
+    |e|); a worn pocket that conforms to the head is stiffer, by the ratio of |e| to the
+    pocket's own pendulum length.  Returns the larger eigenvalue of the symmetrised 2 × 2
+    tangential block (two one-sided probes of :data:`PROBE_STEP_M`), divided by F; 0 when
+    no row touches or no direction restores.
+    """
+    f0, _, m0x, m0y, m0z = table_contact(t, period, ex, ey, ez, phase, rows, levels, cells)
+    if f0 <= 0.0:
+        return 0.0
+    # tangents of m: t1 ⟂ m from the axis least aligned with it, t2 = m × t1
+    if abs(nx) < 0.9:
+        ax, ay, az = 1.0, 0.0, 0.0
+    else:
+        ax, ay, az = 0.0, 1.0, 0.0
+    d = ax * nx + ay * ny + az * nz
+    t1x, t1y, t1z = ax - d * nx, ay - d * ny, az - d * nz
+    s = math.sqrt(t1x * t1x + t1y * t1y + t1z * t1z)
+    t1x, t1y, t1z = t1x / s, t1y / s, t1z / s
+    t2x, t2y, t2z = ny * t1z - nz * t1y, nz * t1x - nx * t1z, nx * t1y - ny * t1x
+    h = PROBE_STEP_M
+    f1, _, m1x, m1y, m1z = table_contact(t, period, ex + h * t1x, ey + h * t1y, ez + h * t1z,
+                                         phase, rows, levels, cells)
+    f2, _, m2x, m2y, m2z = table_contact(t, period, ex + h * t2x, ey + h * t2y, ez + h * t2z,
+                                         phase, rows, levels, cells)
+    # ∂(F m)/∂e along t_j, projected on t_i: the block k_ij (per h)
+    d1x, d1y, d1z = f1 * m1x - f0 * m0x, f1 * m1y - f0 * m0y, f1 * m1z - f0 * m0z
+    d2x, d2y, d2z = f2 * m2x - f0 * m0x, f2 * m2y - f0 * m0y, f2 * m2z - f0 * m0z
+    k11 = (t1x * d1x + t1y * d1y + t1z * d1z) / h
+    k22 = (t2x * d2x + t2y * d2y + t2z * d2z) / h
+    k12 = 0.5 * ((t1x * d2x + t1y * d2y + t1z * d2z) + (t2x * d1x + t2y * d1y + t2z * d1z)) / h
+    mean, half = 0.5 * (k11 + k22), 0.5 * (k11 - k22)
+    top = mean + math.sqrt(half * half + k12 * k12)
+    # no restoring direction (the head on a ridge of the table): 0, the sphere's is used
+    return top / f0 if top > 0.0 else 0.0

@@ -28,6 +28,8 @@ import numba
 
 from hipdyn.contact.kernel import contact
 from hipdyn.contact.rim import BEYOND_EDGE, ON_EDGE, ON_SPHERE, rim_contact
+from hipdyn.contact.stick import update_anchors
+from hipdyn.contact.table_law import pendulum_curvature
 from hipdyn.dynamics.kinematics import prescribed_motion, quat_from_matrix
 from hipdyn.layout import (
     COL_CENTRE,
@@ -220,6 +222,22 @@ def _crossing_rate(t_old, y_old, t_new, y_new, clearance_m, rim):
 
 
 @numba.njit(cache=True)
+def measure_pendulum(t, y, normal_force_N, normal, memory, table):
+    """Store the worn-gap table's pendulum curvature at (t, y) in the memory (its own
+    function: numba drops the branch for ``table`` None only on an argument)."""
+    if table is None:
+        return
+    mem = memory[0]
+    if normal_force_N <= 0.0:
+        mem.pendulum_curvature_per_m = 0.0
+        return
+    period, phase, rows, levels, cells = (table.period_s, table.phase_s, table.rows,
+                                          table.levels, table.cells)
+    mem.pendulum_curvature_per_m = pendulum_curvature(
+        t, period, y[0], y[1], y[2], normal[0], normal[1], normal[2], phase, rows, levels, cells)
+
+
+@numba.njit(cache=True)
 def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
     """Per accepted step: contact-event memory, accumulators, wear, output rows.
 
@@ -235,7 +253,9 @@ def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
     st, ftn = scratch.state[0], scratch.friction_force_N
     rim = (p.head_radius_m, p.rim_axis_x, p.rim_axis_y, p.rim_axis_z, p.cup_radius_m,
            p.rim_cos_half_angle, p.rim_sin_half_angle, p.rim_edge_radius_m)
-    ms_on = p.microseparation_on
+    ms_on, stick_on = p.microseparation_on, p.stick_elastic
+    nrm_obs = scratch.normal
+    damp_t = p.tangential_damping_scale_sqrt_kg > 0.0
 
     prescribed_motion(t_new, gait, scratch)
     contact(t_new, y_new, params, depths, memory, scratch, foundation, table)
@@ -289,6 +309,11 @@ def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
     acc.max_separation_m = max(acc.max_separation_m,
                                separation_beyond_contact(st.separation_m, delta,
                                                          st.rim_status))
+    if stick_on:
+        update_anchors(y_new, p.head_radius_m, memory, scratch)
+    if damp_t:
+        # the next step's tangential damping reads the worn pocket's pendulum stiffness
+        measure_pendulum(t_new, y_new, fn, nrm_obs, memory, table)
     if wear_on and fn > 0.0:
         archard_step(y_new, params, scratch, wear, dt, foundation, depths)
     if out_index >= 0 and out_index < rows.shape[0]:
