@@ -149,12 +149,19 @@ def test_kkt_path_equals_reduced_path(iso_gait):
 
 
 @pytest.mark.slow
-def test_kkt_equals_reduced_with_friction_short_window(iso_gait):
-    """Stribeck friction (stiff near zero slip): both paths agree over the first 50 ms."""
-    case = Case().replace(integrator={"output_interval_s": 1e-3})
+@pytest.mark.parametrize("stick, tolerance_nm", [("regularised", 1.0), ("elastic", 5.0)])
+def test_kkt_equals_reduced_with_friction_short_window(iso_gait, stick, tolerance_nm):
+    """Stribeck friction: both paths agree over the first 50 ms.
+
+    The regularised stick is one ODE on both paths: 1 nm.  The elastic stick's anchors
+    move at accepted steps, which the two paths (12 against 6 states, other error norms)
+    take at other times: the spring opens at another instant of the contact's start, and
+    the paths differ by 2.2 nm at 1 ms, 0.015 nm from 10 ms on."""
+    case = Case().replace(integrator={"output_interval_s": 1e-3}, friction={"stick": stick})
     a = Simulation(case, iso_gait).run_cycle(duration_s=0.05)
     b = Simulation(case, iso_gait).run_cycle_kkt(duration_s=0.05)
-    assert np.abs(a.rows[:, 5:8] - b.rows[:, 5:8]).max() * 1e3 < 1.0
+    assert np.abs(a.rows[:, 5:8] - b.rows[:, 5:8]).max() * 1e3 < tolerance_nm
+    assert np.abs(a.rows[10:, 5:8] - b.rows[10:, 5:8]).max() * 1e3 < 0.1 * tolerance_nm
     assert np.abs(a.rows[:, 5:8]).max() > 40.0, "the head centre actually reached the wall"
     assert b.stats["peak_friction_force_N"] > 10.0
 

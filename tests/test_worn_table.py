@@ -490,10 +490,11 @@ def test_the_load_a_placement_steers_to_is_the_vibration_mean():
     assert LOAD_SMOOTHING_S * 400.0 > 3.0                     # several vibration periods
 
 
-def _table_cycle(case, gait, head, cup, table, zeta_t=None, friction="stribeck"):
+def _table_cycle(case, gait, head, cup, table, zeta_t=None, friction="stribeck",
+                 stick="elastic"):
     """One warm-up and one measured cycle on the worn table: (peak force / peak load, RHS)."""
     contact = {} if zeta_t is None else {"tangential_damping_ratio": zeta_t}
-    run = case.replace(friction={"law": friction}, contact=contact)
+    run = case.replace(friction={"law": friction, "stick": stick}, contact=contact)
     sim = Simulation(run, gait, head, cup, table=table)
     sim.run_cycle()
     r = sim.run_cycle()
@@ -547,8 +548,17 @@ def _xlpe_pocket():
     return case, head, cup, kin
 
 
+@pytest.fixture(scope="module")
+def crept_pocket():
+    """The 5.5-Mc mop-xlpe pocket, its solver and the table built on it."""
+    case, head, cup, kin = _xlpe_pocket()
+    solver = SolvedWear(case, head, cup, cells=48)
+    return case, head, cup, kin, solver, build_table(solver, kin, rows=TABLE_ROWS)
+
+
 @pytest.mark.slow
-def test_table_follows_the_solver_on_a_crept_liner_pocket(iso_gait):
+@pytest.mark.xdist_group("crept_pocket")  # one worker builds the pocket's table for both
+def test_table_follows_the_solver_on_a_crept_liner_pocket(iso_gait, crept_pocket):
     """On a crept, worn cross-linked liner the first touch is the pocket's shoulder and the
     bulk of the pocket comes into contact tens of µm later: the solver's force–approach
     law, measured from the touching reach, is as steep as F ∝ δ^13 there.
@@ -563,9 +573,7 @@ def test_table_follows_the_solver_on_a_crept_liner_pocket(iso_gait):
     """
     from hipdyn.wear.calibrated import MAP_CELLS, MAX_LOCAL_EXPONENT
 
-    case, head, cup, kin = _xlpe_pocket()
-    solver = SolvedWear(case, head, cup, cells=48)
-    table = build_table(solver, kin, rows=TABLE_ROWS)
+    case, head, cup, kin, solver, table = crept_pocket
     exponents = np.diff(table.log_force, axis=1) / np.diff(table.log_approach, axis=1)
     # the pocket is steep (what the old cap of 4 mangled) yet within the cap
     assert exponents.max() > 4.5 and exponents.max() < MAX_LOCAL_EXPONENT, exponents.max()
@@ -618,7 +626,32 @@ def _check_pendulum(kin, tb, picks, solver):
         if top <= 0.0:
             assert curvature == 0.0
             continue
-        assert curvature == pytest.approx(top, rel=0.05, abs=0)
+        # (one-sided probes of 0.01 µm against a central block of 0.3 µm: 6 % apart)
+        assert curvature == pytest.approx(top, rel=0.1, abs=0)
         lengths.append(1.0 / curvature / np.linalg.norm(e))
     print("pendulum length / |e| on the crept pocket:", np.round(lengths, 3))
     assert max(lengths) < 0.5, lengths
+
+
+@pytest.mark.slow
+@pytest.mark.xdist_group("crept_pocket")
+def test_a_friction_cycle_on_the_crept_pocket_costs_the_frictionless_steps(iso_gait,
+                                                                           crept_pocket):
+    """On the crept liner the head sticks at the motion reversals and rolls with the cup.
+
+    With the regularised stick (the default until 2026-12-24) its viscous slope µF/v_ε held
+    the steps to a few µs there, and the pocket's own pendulum mode (4 kHz; the tangential
+    damping was set for the sphere's, ζ ≈ 0.16 on it) was excited by the friction: the
+    10-Mc friction run cost 1.98× the frictionless RHS evaluations.  The elastic stick
+    with the table's pendulum in the damping costs what the frictionless cycle costs, and
+    keeps the peak force at the load."""
+    case, head, cup, _, _, built = crept_pocket
+    table = worn_table(built)
+    peak, rhs = _table_cycle(case, iso_gait, head, cup, table)
+    peak0, rhs0 = _table_cycle(case, iso_gait, head, cup, table, friction="none")
+    _, rhs_regularised = _table_cycle(case, iso_gait, head, cup, table, stick="regularised")
+    print(f"crept pocket: friction peak {peak:.4f} x load, RHS {rhs}; frictionless {peak0:.4f}, "
+          f"{rhs0}; regularised stick RHS {rhs_regularised}")
+    assert peak <= 1.02 and peak0 <= 1.02
+    assert rhs <= 1.2 * rhs0
+    assert rhs_regularised > 1.3 * rhs       # the stick the elastic spring replaces

@@ -316,8 +316,10 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
         # tangential contact force (it damps the frictionless run's pendulum mode)
         curvature = 1.0 / norm_e
         if table is not None and mem.pendulum_curvature_per_m > 0.0:
-            # the worn pocket's own pendulum (measured by the observer at the last step)
-            curvature = mem.pendulum_curvature_per_m
+            # the worn pocket's own pendulum (measured by the observer at the last step),
+            # never stiffer than the normal contact itself (n F/δ: a pocket that fits the
+            # head exactly is held by its walls' normal stiffness)
+            curvature = min(mem.pendulum_curvature_per_m, exponent / delta)
         ct = tangential_damping_coefficient(zt, fn, curvature)
         ft[0] -= ct * (vx - delta_dot * nx)
         ft[1] -= ct * (vy - delta_dot * ny)
