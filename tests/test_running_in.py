@@ -218,6 +218,44 @@ def test_guards_speak():
     assert out == ["[sliding] a", "[rim overlap] c"]
 
 
+def test_the_sliding_guard_keeps_a_relocation_and_leaves_out_a_vibration():
+    """The guard's reference sliding is the rotation's plus the head centre's quasi-steady
+    motion: a 1-mm relocation out and back in swing (what a microseparation cycle asks for;
+    +2.4 % of the cycle's sliding here, added across the rotation's) is in it; a 4-µm,
+    569-Hz vibration is not."""
+    import dataclasses
+
+    from hipdyn.gait import iso14242_1
+    from hipdyn.simulate import Simulation
+    from hipdyn.wear.kinematics import CycleKinematics
+
+    gait = iso14242_1()
+    case = Case().replace(friction={"law": "none"})
+    kin = CycleKinematics.from_rows(Simulation(case, gait).run_cycle_quasistatic().rows, gait)
+    r_head = case.geometry.head_radius_m
+    t = kin.time_s
+    lateral = np.array([0.0, 0.0, 1.0])
+    x = np.clip((t - 0.7) / 0.1, 0.0, 1.0)
+    bump = 0.5e-3 * (1.0 - np.cos(2 * np.pi * x))          # 1 mm out, back by 0.8 s
+    rate = 0.5e-3 * 2 * np.pi / 0.1 * np.sin(2 * np.pi * x) * ((t > 0.7) & (t < 0.8))
+
+    def exact(velocity):
+        v = np.cross(kin.omega_rad_per_s, r_head * kin.normal) + velocity
+        v -= np.sum(v * kin.normal, axis=1, keepdims=True) * kin.normal
+        return float(np.sum(np.linalg.norm(v, axis=1) * kin.dt_s))
+
+    still = kin.kinematic_sliding_m(r_head)
+    relocated = dataclasses.replace(kin, centre_m=kin.centre_m + bump[:, None] * lateral)
+    truth = exact(rate[:, None] * lateral)
+    assert truth > 1.02 * still                 # the old reference misses it
+    assert relocated.kinematic_sliding_m(r_head, centre_motion=True) == pytest.approx(
+        truth, rel=0.003, abs=0)
+    vibrating = dataclasses.replace(
+        kin, centre_m=kin.centre_m + 4e-6 * np.sin(2 * np.pi * 569.0 * t)[:, None] * lateral)
+    assert vibrating.kinematic_sliding_m(r_head, centre_motion=True) == pytest.approx(
+        still, rel=0.003, abs=0)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("schedule_keys", [
     {"update_interval_Mc": 0.6, "dynamics_interval_Mc": 0.1},                   # adaptive ΔN

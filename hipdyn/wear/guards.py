@@ -42,16 +42,22 @@ def peak_force_excess(measured: list, gait: GaitCycle) -> tuple[float, float] | 
 
 def guard_warnings(measured: list, gait: GaitCycle, head_radius_m: float,
                    update: int) -> list[tuple[str, str]]:
-    """Speaking guards on one update's measured cycles: sliding and peak force."""
+    """Speaking guards on one update's measured cycles: sliding and peak force.
+
+    The sliding guard compares the dynamics' sliding with the prescribed rotation's plus
+    the head centre's quasi-steady motion (:meth:`CycleKinematics.kinematic_sliding_m`):
+    a microseparation cycle's relocation along the rim is motion the case asks for, a
+    vibration of the head centre faster than the 10-ms window is not.
+    """
     out = []
     for m in measured:
         kin = CycleKinematics.from_rows(m.rows, gait)
-        s_kin = kin.kinematic_sliding_m(head_radius_m)
+        s_kin = kin.kinematic_sliding_m(head_radius_m, centre_motion=True)
         s_dyn = m.stats["sliding_distance_m"]
         if s_kin > 0 and abs(s_dyn / s_kin - 1.0) > SLIDING_TOLERANCE:
             out.append(("sliding", f"update {update}: the contact point slid "
                        f"{s_dyn * 1e3:.1f} mm in a cycle against {s_kin * 1e3:.1f} mm from the "
-                       "prescribed motion "
+                       "prescribed motion and the head centre's quasi-steady path "
                        f"(more than {SLIDING_TOLERANCE:.0%} apart): the head centre vibrates "
                        "or the contact point jumps; wear from this cycle is suspect"))
             break

@@ -98,9 +98,17 @@ class CycleKinematics:
         return cls(t, np.full(samples, gait.period_s / samples), mag, n, n * clearance_m,
                    np.zeros((samples, 3)), rot, angular_velocity(gait, t))
 
-    def kinematic_sliding_m(self, head_radius_m: float) -> float:
-        """Sliding of the contact centre with ė = 0: ``Σ |ω × R n|_T Δt`` over loaded rows."""
+    def kinematic_sliding_m(self, head_radius_m: float, centre_motion: bool = False) -> float:
+        """Sliding of the contact centre over the loaded rows: ``Σ |ω × R n + ē|_T Δt``.
+
+        ``ē = 0`` (the prescribed rotation about a still centre), or with ``centre_motion``
+        the head centre's quasi-steady velocity: its displacement over
+        :data:`LOAD_SMOOTHING_S` (the cycle wraps round), which keeps the slow relocation
+        of a microseparation cycle and leaves out a vibration faster than the window.
+        """
         v = np.cross(self.omega_rad_per_s, head_radius_m * self.normal)
+        if centre_motion:
+            v += window_velocity(self.centre_m, self.time_s)
         v -= np.sum(v * self.normal, axis=1, keepdims=True) * self.normal
         on = self.force_N > MIN_FORCE_N
         return float(np.sum(np.linalg.norm(v, axis=1)[on] * self.dt_s[on]))
@@ -119,6 +127,23 @@ class CycleKinematics:
 LOAD_SMOOTHING_S = 10e-3
 
 
+def _window_half(time_s: np.ndarray, m: int) -> tuple[int, float]:
+    """Rows on each side of a centred :data:`LOAD_SMOOTHING_S` window, and the row step [s]."""
+    dt = float(np.median(np.diff(time_s))) if m > 1 else 0.0
+    half = round(0.5 * LOAD_SMOOTHING_S / dt) if dt > 0.0 else 0
+    return min(half, (m - 1) // 2), dt
+
+
+def window_velocity(centre_m: np.ndarray, time_s: np.ndarray) -> np.ndarray:
+    """(m, 3) head-centre velocity [m/s] over a centred :data:`LOAD_SMOOTHING_S` window:
+    the displacement across it over its length (the cycle's rows wrap round)."""
+    e = np.asarray(centre_m, dtype=float)
+    half, dt = _window_half(time_s, len(e))
+    if half <= 0:
+        return np.zeros_like(e)
+    return (np.roll(e, -half, axis=0) - np.roll(e, half, axis=0)) / (2 * half * dt)
+
+
 def mean_normal_force(force_N: np.ndarray, time_s: np.ndarray) -> np.ndarray:
     """(m, 3) unit direction of the normal force averaged over :data:`LOAD_SMOOTHING_S`.
 
@@ -135,9 +160,7 @@ def mean_normal_force(force_N: np.ndarray, time_s: np.ndarray) -> np.ndarray:
     """
     f = np.asarray(force_N, dtype=float)
     m = len(f)
-    dt = float(np.median(np.diff(time_s))) if m > 1 else 0.0
-    half = round(0.5 * LOAD_SMOOTHING_S / dt) if dt > 0.0 else 0
-    half = min(half, (m - 1) // 2)
+    half, _ = _window_half(time_s, m)
     if half > 0:
         pad = np.concatenate([f[-half:], f, f[:half]])
         csum = np.concatenate([np.zeros((1, 3)), np.cumsum(pad, axis=0)])
