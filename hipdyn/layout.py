@@ -143,6 +143,7 @@ MEMORY = np.dtype([
     # the pendulum stiffness per unit force of the worn-gap table at the last step [1/m]
     # (hipdyn.contact.table_law.pendulum_curvature; 0: the sphere's 1/|e|)
     ("pendulum_curvature_per_m", "f8"),
+    ("pendulum_time_s", "f8"),           # when it was measured
 ], align=True)
 
 #: per-cycle accumulators (reset at the start of each cycle)

@@ -221,20 +221,30 @@ def _crossing_rate(t_old, y_old, t_new, y_new, clearance_m, rim):
     return slope / h
 
 
+#: how long a measured pendulum stiffness serves the tangential damping [s]: it follows the
+#: gait's phase and the head's place on the table, which change over milliseconds (every
+#: accepted step cost 50 % more table lookups, the dynamics 1.6 -> 2.3 s of the default run)
+PENDULUM_REFRESH_S = 1e-3
+
+
 @numba.njit(cache=True)
 def measure_pendulum(t, y, normal_force_N, normal, memory, table):
-    """Store the worn-gap table's pendulum curvature at (t, y) in the memory (its own
-    function: numba drops the branch for ``table`` None only on an argument)."""
+    """Store the worn-gap table's pendulum curvature at (t, y) in the memory, at most every
+    :data:`PENDULUM_REFRESH_S` of the run (its own function: numba drops the branch for
+    ``table`` None only on an argument)."""
     if table is None:
         return
     mem = memory[0]
     if normal_force_N <= 0.0:
         mem.pendulum_curvature_per_m = 0.0
         return
+    if mem.pendulum_curvature_per_m > 0.0 and abs(t - mem.pendulum_time_s) < PENDULUM_REFRESH_S:
+        return
     period, phase, rows, levels, cells = (table.period_s, table.phase_s, table.rows,
                                           table.levels, table.cells)
     mem.pendulum_curvature_per_m = pendulum_curvature(
         t, period, y[0], y[1], y[2], normal[0], normal[1], normal[2], phase, rows, levels, cells)
+    mem.pendulum_time_s = t
 
 
 @numba.njit(cache=True)
