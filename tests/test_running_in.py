@@ -227,12 +227,18 @@ def test_the_sliding_guard_keeps_a_relocation_and_leaves_out_a_vibration():
 
     from hipdyn.gait import iso14242_1
     from hipdyn.simulate import Simulation
-    from hipdyn.wear.kinematics import CycleKinematics
+    from hipdyn.wear.kinematics import CycleKinematics, contact_normals
 
     gait = iso14242_1()
     case = Case().replace(friction={"law": "none"})
-    kin = CycleKinematics.from_rows(Simulation(case, gait).run_cycle_quasistatic().rows, gait)
+    rows = Simulation(case, gait).run_cycle_quasistatic().rows
+    kin = CycleKinematics.from_rows(rows, gait)
     r_head = case.geometry.head_radius_m
+    # on the sphere the rows' contact normal (what the guard reads: on the rim edge it
+    # points at the edge) is the head centre's direction
+    loaded = kin.force_N > 1.0
+    np.testing.assert_allclose(contact_normals(rows, kin.rotation)[loaded], kin.normal[loaded],
+                               rtol=0, atol=1e-6)
     t = kin.time_s
     lateral = np.array([0.0, 0.0, 1.0])
     x = np.clip((t - 0.7) / 0.1, 0.0, 1.0)

@@ -9,7 +9,7 @@ import numpy as np
 
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.units import M_TO_UM
-from hipdyn.wear.kinematics import CycleKinematics
+from hipdyn.wear.kinematics import CycleKinematics, contact_normals
 
 #: the dynamic sliding may differ from the prescribed motion's by this fraction
 SLIDING_TOLERANCE = 0.05
@@ -47,12 +47,14 @@ def guard_warnings(measured: list, gait: GaitCycle, head_radius_m: float,
     The sliding guard compares the dynamics' sliding with the prescribed rotation's plus
     the head centre's quasi-steady motion (:meth:`CycleKinematics.kinematic_sliding_m`):
     a microseparation cycle's relocation along the rim is motion the case asks for, a
-    vibration of the head centre faster than the 10-ms window is not.
+    vibration of the head centre faster than the 10-ms window is not.  The contact point
+    is the rows' own (on the rim edge it is on the edge, not along e/|e|).
     """
     out = []
     for m in measured:
         kin = CycleKinematics.from_rows(m.rows, gait)
-        s_kin = kin.kinematic_sliding_m(head_radius_m, centre_motion=True)
+        s_kin = kin.kinematic_sliding_m(head_radius_m, centre_motion=True,
+                                        normal=contact_normals(m.rows, kin.rotation))
         s_dyn = m.stats["sliding_distance_m"]
         if s_kin > 0 and abs(s_dyn / s_kin - 1.0) > SLIDING_TOLERANCE:
             out.append(("sliding", f"update {update}: the contact point slid "

@@ -98,18 +98,22 @@ class CycleKinematics:
         return cls(t, np.full(samples, gait.period_s / samples), mag, n, n * clearance_m,
                    np.zeros((samples, 3)), rot, angular_velocity(gait, t))
 
-    def kinematic_sliding_m(self, head_radius_m: float, centre_motion: bool = False) -> float:
+    def kinematic_sliding_m(self, head_radius_m: float, centre_motion: bool = False,
+                            normal: np.ndarray | None = None) -> float:
         """Sliding of the contact centre over the loaded rows: ``Σ |ω × R n + ē|_T Δt``.
 
         ``ē = 0`` (the prescribed rotation about a still centre), or with ``centre_motion``
         the head centre's quasi-steady velocity: its displacement over
         :data:`LOAD_SMOOTHING_S` (the cycle wraps round), which keeps the slow relocation
         of a microseparation cycle and leaves out a vibration faster than the window.
+        ``normal`` (m, 3) replaces :attr:`normal` (the head centre's direction) by the
+        contact's own, which on the rim edge points at the edge.
         """
-        v = np.cross(self.omega_rad_per_s, head_radius_m * self.normal)
+        n = self.normal if normal is None else normal
+        v = np.cross(self.omega_rad_per_s, head_radius_m * n)
         if centre_motion:
             v += window_velocity(self.centre_m, self.time_s)
-        v -= np.sum(v * self.normal, axis=1, keepdims=True) * self.normal
+        v -= np.sum(v * n, axis=1, keepdims=True) * n
         on = self.force_N > MIN_FORCE_N
         return float(np.sum(np.linalg.norm(v, axis=1)[on] * self.dt_s[on]))
 
@@ -191,6 +195,13 @@ def write_solved_contact(rows: np.ndarray, series: dict) -> None:
                                                       peak * PA_TO_MPA, 0.0)
     rows[sphere, _COL["contact_radius_mm"]] = radius[sphere] * M_TO_MM
     rows[series["force_N"] <= MIN_FORCE_N, _COL["contact_radius_mm"]] = 0.0
+
+
+def contact_normals(rows: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    """(m, 3) the rows' contact normals in the pelvis frame: ``R`` times their femur-frame
+    ``contact_dir_head`` (on the rim edge the direction to the edge, not e/|e|)."""
+    head = np.asarray(rows, dtype=float)[:, [_COL[f"contact_dir_head_{a}"] for a in "xyz"]]
+    return np.einsum("mij,mj->mi", rotation, head)
 
 
 def _row_dt(t: np.ndarray, period: float) -> np.ndarray:
