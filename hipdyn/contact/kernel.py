@@ -316,7 +316,7 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
         # tangential contact force (it damps the frictionless run's pendulum mode)
         curvature = 1.0 / norm_e
         if table is not None and mem.pendulum_curvature_per_m > 0.0:
-            # the worn pocket's own pendulum (measured by the observer at the last step),
+            # the worn pocket's own pendulum (measured by the observer, every 1 ms),
             # never stiffer than the normal contact itself (n F/δ: a pocket that fits the
             # head exactly is held by its walls' normal stiffness)
             curvature = min(mem.pendulum_curvature_per_m, exponent / delta)
