@@ -1,8 +1,8 @@
 """Compiled kernels can never be stale: numba's cache is keyed to every kernel source.
 
-The end-to-end test copies the package, runs a small simulation in a fresh
-process, doubles the Hertz force in the law's own file, and runs again in a
-new process: the contact kernel (another file) that inlines the law must compute
+The end-to-end test copies the package, evaluates the compiled contact kernel in a
+fresh process, doubles the Hertz force in the law's own file, and evaluates it again
+in a new process: the contact kernel (another file) that inlines the law must compute
 the new force, with nothing cleared by hand.
 """
 
@@ -22,18 +22,26 @@ from hipdyn import jitcache
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: a static 2 kN load, no friction, no gravity: prints the penetration [µm] after 50 ms
+#: the compiled contact kernel (hipdyn/contact/kernel.py, which inlines the Hertz law of
+#: contact/law_kernels.py) at 1 µm of penetration and rest: prints the normal force [N].
+#: (Only that kernel is compiled: a whole simulation compiled the stepper too, twice,
+#: 50 s of the suite for the same question.)
 PROBE = textwrap.dedent("""
     import numpy as np
+    from hipdyn.contact.kernel import contact
     from hipdyn.gait import GaitCycle
     from hipdyn.params import Case
-    from hipdyn.simulate import Simulation, timeseries_frame
+    from hipdyn.simulate import Simulation
     t = np.linspace(0, 0.2, 8, endpoint=False)
     gait = GaitCycle(t, np.zeros((8, 3)), np.tile([0.0, -2000.0, 0.0], (8, 1)), 0.2, "pelvis")
-    case = Case().replace(friction={"law": "none"}, body={"gravity_m_per_s2": [0, 0, 0]},
-                          gait={"period_s": 0.2})
-    rows = Simulation(case, gait).run_cycle(duration_s=0.05).rows
-    print(timeseries_frame(rows).penetration_um.iloc[-1])
+    case = Case().replace(friction={"law": "none"}, gait={"period_s": 0.2})
+    sim = Simulation(case, gait, compile_now=False)
+    sim.scratch.rotation[:] = np.eye(3)
+    sim.memory["in_contact"] = True
+    sim.memory["impact_velocity_m_per_s"] = 1.0
+    y = np.array([0.0, case.geometry.radial_clearance_m + 1e-6, 0.0, 0.0, 0.0, 0.0])
+    contact(0.0, y, sim.params, sim.depths, sim.memory, sim.scratch, None, None)
+    print(repr(float(sim.scratch.state[0]["normal_force_N"])))
 """)
 
 #: appended to the law module: every caller of normal_force now gets twice the force
@@ -78,8 +86,9 @@ def test_editing_a_law_file_changes_the_kernel_that_inlines_it(tmp_path):
                     "the Hertz law's compiled function")
     laws.write_text(text + DOUBLE_HERTZ, encoding="utf-8")
     after = float(_run(pkg, cache, PROBE).splitlines()[-1])
-    # K δ^1.5 doubled: the static penetration under the same load shrinks by 2^(-2/3)
-    assert after / before == pytest.approx(2 ** (-2 / 3), rel=0.03, abs=0)
+    # K δ^1.5 doubled at rest (no damping term): twice the force
+    assert before > 0.0
+    assert after / before == pytest.approx(2.0, rel=1e-12, abs=0)
     assert len(list(cache.glob("numba-*"))) == 2, "a new key folder, the old one kept"
 
 
