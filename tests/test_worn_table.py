@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from quasistatic_oracle import quasistatic_running_in
 
+from hipdyn.contact.gap import tangent_basis
 from hipdyn.contact.kernel import effective_clearance
 from hipdyn.contact.laws import HertzContact
 from hipdyn.contact.table_law import pendulum_curvature, table_contact
@@ -609,10 +610,7 @@ def _check_pendulum(kin, tb, picks, solver):
         curvature = pendulum_curvature(t, tb.period_s, *e, *m, tb.phase_s, tb.rows, tb.levels,
                                        tb.cells)
         # an independent central difference of the table's force along two tangents of m
-        a = np.array([0.0, 0.0, 1.0]) if abs(m[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
-        u1 = a - (a @ m) * m
-        u1 /= np.linalg.norm(u1)
-        tangents = (u1, np.cross(m, u1))
+        tangents = tangent_basis(m)
         columns = []
         for u in tangents:
             plus = table_contact(t, tb.period_s, *(e + 3e-7 * u), tb.phase_s, tb.rows,

@@ -114,10 +114,11 @@ def friction_coefficient(p, v, load_N, entraining_m_per_s, regularised):
 
 
 @numba.njit(cache=True)
-def friction_coefficients(params, slip, load, entraining, regularised):
-    """:func:`friction_coefficient` of ``params[0]`` at each of the (n,) arrays' entries."""
+def friction_coefficients(params, slip, load, entraining):
+    """:func:`friction_coefficient` (regularised) of ``params[0]`` at each of the (n,)
+    arrays' entries."""
     p = params[0]
     out = np.empty(slip.shape[0])
     for i in range(slip.shape[0]):
-        out[i] = friction_coefficient(p, slip[i], load[i], entraining[i], regularised)
+        out[i] = friction_coefficient(p, slip[i], load[i], entraining[i], True)
     return out

@@ -295,10 +295,9 @@ class FrictionLaw:
         params["ambrosio_v1_m_per_s"] = self.v1
         params["threlfall_v0_m_per_s"] = self.v_threlfall
 
-    def coefficient_at(self, slip_speed, entraining_speed, load_N, regularised=True):
+    def coefficient_at(self, slip_speed, entraining_speed, load_N):
         """µ_eff [−] at slip and entraining speeds [m/s] and loads [N] (compiled kernel;
-        arrays broadcast, the result has their shape).  ``regularised=False``: the sliding
-        coefficient without ``tanh(v/v_ε)``, what the elastic stick caps its spring at."""
+        arrays broadcast, the result has their shape)."""
         params = new_params()
         self.write_params(params)
         v, u, w = np.broadcast_arrays(*(np.asarray(x, float) for x in
@@ -306,7 +305,7 @@ class FrictionLaw:
         from hipdyn.contact.law_kernels import friction_coefficients
 
         out = friction_coefficients(params, v.ravel().copy(), w.ravel().copy(),
-                                    u.ravel().copy(), regularised)
+                                    u.ravel().copy())
         return out.reshape(v.shape)
 
     def coefficient(self, slip_speed):

@@ -61,6 +61,16 @@ def node_pressure(dirs, cand, rot, e, n, t1, t2, p, dx, half, r_map, r_node, is_
 
 
 @numba.njit(cache=True)
+def carried_load(areas, idx, val, cosn, m):
+    """``Σ A p cos θ`` [N] over the nodes ``idx[:m]``: the load their pressures carry along
+    n (the node quadrature that :func:`deposit` and :func:`add_power` scale to the force)."""
+    total = 0.0
+    for j in range(m):
+        total += areas[idx[j]] * val[j] * cosn[j]
+    return total
+
+
+@numba.njit(cache=True)
 def deposit(dirs, rot, areas, idx, val, cosn, m, force, ve, om, r_head, dt, work, slide,
              tensor, p_on=math.inf, p_full=math.inf, severe=None, modulus=0.0):
     """Scale the node pressures to carry ``force`` along n, then add per node ``p |v_T| dt``
@@ -77,9 +87,7 @@ def deposit(dirs, rot, areas, idx, val, cosn, m, force, ve, om, r_head, dt, work
     Archard's; the pressure itself — the threshold s(p) reads and the peak returned —
     is the field's value at the node, unscaled (scaled, the unworn peak read 123.7 MPa
     against the solver's 117.3 and Hertz's 116.8)."""
-    total = 0.0
-    for j in range(m):
-        total += areas[idx[j]] * val[j] * cosn[j]
+    total = carried_load(areas, idx, val, cosn, m)
     if total <= 0.0:
         return 0.0
     scale = force / total
@@ -127,11 +135,7 @@ def add_power(acc, areas, idx, val, cosn, m, force, dt, exponent):
     Compiled: on the wide polyethylene patch (thousands of cup nodes per row) the numpy
     form cost 0.7 ms a row, 18 of the 94 s of a 1-Mc mop-uhmwpe run.
     """
-    if m <= 0:
-        return
-    total = 0.0
-    for j in range(m):
-        total += areas[idx[j]] * val[j] * cosn[j]
+    total = carried_load(areas, idx, val, cosn, m)
     if total <= 0.0:
         return
     scale = force / total
