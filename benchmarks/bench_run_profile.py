@@ -12,7 +12,8 @@ argument parser):
 * start-up: importing ``hipdyn.cli``, building the argument parser;
 * the worn-gap pressure of the measured cycles (``SolvedWear.cycle``) and, inside
   it and the tables, the half-space solves (``HalfSpaceSolver.solve``, count)
-  and the FFT displacement evaluations (count);
+  and the box checks' FFT displacement evaluations (count; the iterations' own
+  convolutions run inside the compiled loop and cannot be timed apart);
 * the calibrated force tables (``build_table``, count);
 * the dynamics (``integrate_head``, calls);
 * the run's end (``_finish``: impingement, film, files);
@@ -47,7 +48,6 @@ PARTS = (
     ("half-space solves", "hipdyn.contact.halfspace", "HalfSpaceSolver.solve"),
     ("FFT displacement evaluations", "hipdyn.contact.halfspace",
      "HalfSpaceSolver.displacement"),
-    ("FFT convolutions", "hipdyn.contact.halfspace", "_convolve"),
     ("dynamics (integrate_head)", "hipdyn.dynamics.stepper", "integrate_head"),
     ("dynamics set-up (Simulation, kernels from cache)", "hipdyn.simulate",
      "Simulation.__init__"),

@@ -237,44 +237,65 @@ class HalfSpaceSolver:
         if p is None:
             p = (g0 <= g0.min() + 0.1 * (np.ptp(g0) + 1e-30)).astype(float)
         p *= force_N / (area * p.sum())
-        t = np.zeros_like(p)
-        gap = np.empty_like(p)
-        old = np.empty_like(p)
-        cells = np.empty((p.size, 2), dtype=np.int64)
-        corr = np.empty(p.size)
         limit = DIRECT_UPDATE_ENTRIES // p.size if direct else -1
-        state = np.array([1.0, 0.0])        # |g|² of the previous step, conjugacy switch
-        approach = 0.0
-        it = 0
-        w = _convolve(p, kf)
-        self.convolutions += 1
-        while it < max_iter:
-            it += 1
-            approach = _residual(g0, w, p, gap, t, state)
-            r = _convolve(t, kf)
-            self.convolutions += 1
-            change, tau, scale, count = _step(p, t, r, gap, state, force_N / area, old,
-                                              cells, corr, kernel[0, 0])
-            # converged when the field has stopped changing *and* the deformed gap is
-            # level over the contact: from a warm start the first step can be small
-            # while the field is still the last row's (a peak 4 % high, seen at 3 kN)
-            if change < tol and (change < 0.1 * tol or math.sqrt(
-                    state[0] / max(np.count_nonzero(old), 1)) < tol * abs(approach)):
-                break
-            if 0 <= count <= limit:
-                _update_displacement(w, r, tau, scale, kernel, cells, corr, count)
-                self.direct_updates += 1
-            else:
-                w = _convolve(p, kf)
-                self.convolutions += 1
+        counts = np.zeros(2, dtype=np.int64)
+        approach, it = _pk_iterate(g0, p, force_N / area, tol, max_iter, limit, kernel, kf,
+                                   counts)
+        self.convolutions += int(counts[0])
+        self.direct_updates += int(counts[1])
         return ContactSolution(p, approach, it, 0.0)
 
 
-def _convolve(p: np.ndarray, kf: np.ndarray) -> np.ndarray:
+@numba.njit(cache=True)
+def _pk_iterate(g0, p, load, tol, max_iter, limit, kernel, kf, counts):
+    """The iteration of :meth:`HalfSpaceSolver._iterate`, compiled: ``p`` in place.
+
+    ``load`` = F/A; ``limit``: the largest count of changed cells whose displacement is
+    summed directly (−1: never).  ``counts`` gains [FFT convolutions, direct updates].
+    Returns (approach δ, iterations).  Compiled as a whole (the FFTs through rocket-fft's
+    numba bindings of the same pocketfft numpy uses) because at these grid sizes the
+    Python calls around each FFT cost as much as the transform: the 48 × 48 convolution
+    takes 55 µs here against 111 µs through numpy's wrappers.
+    """
+    t = np.zeros_like(p)
+    gap = np.empty_like(p)
+    old = np.empty_like(p)
+    cells = np.empty((p.size, 2), dtype=np.int64)
+    corr = np.empty(p.size)
+    state = np.array([1.0, 0.0])        # |g|² of the previous step, conjugacy switch
+    approach = 0.0
+    it = 0
+    w = _convolve(p, kf)
+    counts[0] += 1
+    while it < max_iter:
+        it += 1
+        approach = _residual(g0, w, p, gap, t, state)
+        r = _convolve(t, kf)
+        counts[0] += 1
+        change, tau, scale, count = _step(p, t, r, gap, state, load, old, cells, corr,
+                                          kernel[0, 0])
+        # converged when the field has stopped changing *and* the deformed gap is
+        # level over the contact: from a warm start the first step can be small
+        # while the field is still the last row's (a peak 4 % high, seen at 3 kN)
+        if change < tol and (change < 0.1 * tol or math.sqrt(
+                state[0] / max(np.count_nonzero(old), 1)) < tol * abs(approach)):
+            break
+        if 0 <= count <= limit:
+            _update_displacement(w, r, tau, scale, kernel, cells, corr, count)
+            counts[1] += 1
+        else:
+            w = _convolve(p, kf)
+            counts[0] += 1
+    return approach, it
+
+
+@numba.njit(cache=True)
+def _convolve(p, kf):
     """``K * p`` on the (n, m) grid of p, ``kf`` the rfft2 of K in DC-FFT layout (2n, 2m).
 
     As 1-D transforms that let the FFT pad p with zeros itself (half the rows of
     the forward transform are zero and half the rows of the inverse are not needed).
+    Compiled: numpy's FFT inside numba comes from rocket-fft (a dependency for this).
     """
     n, m = p.shape
     a = np.fft.rfft(p, n=2 * m, axis=1)
