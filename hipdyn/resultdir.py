@@ -39,6 +39,7 @@ import io
 import json
 import logging
 import os
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -125,6 +126,17 @@ def _sha256(path: Path) -> str | None:
     return h.hexdigest()
 
 
+def _identity(path: Path) -> tuple | None:
+    """(device, inode, size, mtime ns, ctime ns) of a regular file (not a link), else None."""
+    try:
+        st = os.lstat(path)
+    except OSError:
+        return None
+    if not stat.S_ISREG(st.st_mode):
+        return None
+    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+
+
 class Manifest:
     """The files hipdyn wrote in one folder (``.hipdyn-manifest.json``), each with its SHA-256.
 
@@ -136,6 +148,8 @@ class Manifest:
         self.folder = Path(folder)
         self.path = self.folder / MANIFEST_FILE
         self.files: dict[str, str] = {}
+        #: rel -> (file identity, SHA-256) of the files this process has hashed
+        self._hashed: dict[str, tuple[tuple, str]] = {}
         if self.path.is_file():
             try:
                 data = read_json_object(self.path, "file manifest")
@@ -150,18 +164,39 @@ class Manifest:
         for path in paths:
             digest = _sha256(path)
             if digest is not None:
-                self.files[path.relative_to(self.folder).as_posix()] = digest
+                rel = path.relative_to(self.folder).as_posix()
+                self.files[rel] = digest
+                self._hashed[rel] = (_identity(path), digest)
         self._save()
 
     def forget(self, rel: str) -> None:
         self.files.pop(rel, None)
+        self._hashed.pop(rel, None)
 
     def proves(self, rel: str) -> bool:
-        """True when ``folder/rel`` is a file hipdyn wrote and nobody changed since."""
+        """True when ``folder/rel`` is a file hipdyn wrote and nobody changed since.
+
+        A file this process hashed is not read again while its identity (device, inode,
+        size, modification and status-change times in ns) is the one it had then: any
+        write, rename onto it or metadata change moves the status-change time, which no
+        user tool can set back (to the file system's clock tick, a few ms on Linux: only a
+        same-size rewrite in place within that tick of hipdyn's own write would pass).
+        The default run's series files were re-hashed at every update: 0.3 s of its CPU.
+        """
         digest = self.files.get(rel)
+        if digest is None:
+            return False
         path = self.folder / rel
-        return digest is not None and path.is_file() and not path.is_symlink() \
-            and _sha256(path) == digest
+        identity = _identity(path)
+        if identity is None:
+            return False
+        seen = self._hashed.get(rel)
+        if seen is not None and seen[0] == identity:
+            return seen[1] == digest
+        current = _sha256(path)
+        if current is not None:
+            self._hashed[rel] = (identity, current)
+        return current == digest
 
     def delete_own(self, prefix: str = "") -> list[str]:
         """Delete every listed file (under ``prefix``) that hipdyn can prove; return the rest.

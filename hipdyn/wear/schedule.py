@@ -384,13 +384,15 @@ class SolvedSchedule:
                 "penetration_creep_part_m": self._split.creep_part_m,
                 "penetration_total_m": self._split.total_m,
                 # the placements the solver has moved towards equilibrium, and their Newton
-                # Jacobians (the table they came from is not kept)
-                "placements": [kin.normal.tolist() for kin in self.kinematics or ()],
-                "jacobians": [None if kin.jacobian is None else kin.jacobian.tolist()
+                # Jacobians (the table they came from is not kept).  Arrays (copies: the
+                # solver moves them on), which jsonable lists in one call each: as nested
+                # lists they cost 0.4 s of the default run's checkpoints, element by element
+                "placements": [kin.normal.copy() for kin in self.kinematics or ()],
+                "jacobians": [None if kin.jacobian is None else kin.jacobian.copy()
                               for kin in self.kinematics or ()],
-                "step_scales": [None if kin.step_scale is None else kin.step_scale.tolist()
+                "step_scales": [None if kin.step_scale is None else kin.step_scale.copy()
                                 for kin in self.kinematics or ()],
-                "last_steps": [None if kin.last_step is None else kin.last_step.tolist()
+                "last_steps": [None if kin.last_step is None else kin.last_step.copy()
                                for kin in self.kinematics or ()]}
 
     def restore(self, state: dict, measured: list) -> None:
