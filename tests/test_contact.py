@@ -166,6 +166,29 @@ def test_coal_gap_when_separated(proximity):
     assert prox.penetration((c - 5e-6) * n)[0] == 0.0
 
 
+def test_coal_bvh_refitted_on_wear_equals_a_fresh_build():
+    """A worn cup's BVH is refitted in place (WornSurface.bvh): coal then finds the depth a
+    freshly built BVH of the same worn mesh gives, and the wear's own depth there."""
+    case = Case()
+    g = case.geometry
+    cup = cup_surface(g.cup_radius_m, np.array([0.0, 1.0, 0.0]), 80.0, level=5)
+    prox = CupProximity(cup, g.head_radius_m)
+    e = (g.radial_clearance_m + 4e-6) * np.array([0.0, 1.0, 0.0])
+    first = cup.bvh()
+    unworn = prox.penetration(e)[0]
+    depth = np.zeros(len(cup.depth_m))
+    depth[cup.directions[:, 1] > 0.9] = 3e-6           # a 3 µm plateau under the head
+    cup.depth_m = depth
+    refitted = prox.penetration(e)[0]
+    assert cup.bvh() is first                           # the same model, refitted
+    cup._bvh_model = (None, None)                       # forget it: build afresh
+    cup._cache = {}
+    fresh = prox.penetration(e)[0]
+    assert cup.bvh() is not first
+    assert refitted == fresh
+    assert refitted == pytest.approx(unworn - 3e-6, abs=0.2e-6)
+
+
 @pytest.mark.parametrize("law", sorted(FRICTION_LAWS))
 def test_contact_kernel_applies_the_case_laws_by_name(law, iso_gait):
     """The compiled contact reads each law's numbers from the parameter record by name."""

@@ -67,10 +67,14 @@ class IncrementFilter:
         pts = surface.unworn_vertices_m()
         tree = cKDTree(pts)
         pairs = tree.query_pairs(3.0 * self.sigma, output_type="ndarray")
-        i = np.concatenate([pairs[:, 0], pairs[:, 1], np.arange(len(pts))])
-        j = np.concatenate([pairs[:, 1], pairs[:, 0], np.arange(len(pts))])
-        d2 = np.sum((pts[i] - pts[j]) ** 2, axis=1)
-        w = np.exp(-0.5 * d2 / self.sigma**2) * self.areas[j]
+        a, b = pairs[:, 0], pairs[:, 1]
+        # the Gaussian of each pair once (it is symmetric), then both directions and the
+        # diagonal: half the work of evaluating it on the doubled pair list
+        g = np.exp(-0.5 * np.sum((pts[a] - pts[b]) ** 2, axis=1) / self.sigma**2)
+        own = np.arange(len(pts))
+        i = np.concatenate([a, b, own])
+        j = np.concatenate([b, a, own])
+        w = np.concatenate([g * self.areas[b], g * self.areas[a], self.areas])
         m = sp.csr_matrix((w, (i, j)), shape=(len(pts), len(pts)))
         norm = np.asarray(m.sum(axis=1)).ravel()
         self.matrix = sp.diags(1.0 / np.where(norm > 0, norm, 1.0)) @ m
