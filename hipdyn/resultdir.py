@@ -444,7 +444,7 @@ class ResultDir:
             arrays["creep_depth_um"] = surf.creep_depth_m * M_TO_UM
         if update is not None:
             rel = f"{VTK_DIR}/wear_{surf.name}_u{update:04d}.vtp"
-            write_vtp(out / rel, verts * 1e3, surf.faces, arrays)
+            write_vtp(out / rel, verts * 1e3, surf.faces, arrays, single=True)
             pvd = out / f"wear_{surf.name}.pvd"
             entries = [(t, f) for t, f in _pvd_entries(pvd)
                        if f != rel and self.manifest.proves(f)]

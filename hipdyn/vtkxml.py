@@ -8,7 +8,8 @@ update with the predicted millions of cycles as its time value, so ParaView
 plays the running-in as an animation.
 
 The ``.vtp`` files are written by VTK's own ``vtkXMLPolyDataWriter`` (binary,
-zlib-compressed at level 1, base64-free "appended" layout), to a temporary file that is
+zlib-compressed at level 1, base64-free "appended" layout; the per-update series in single
+precision, the final fields in double), to a temporary file that is
 then renamed, like every hipdyn result file.  The ``.pvd`` is a tiny XML index
 ParaView defines and VTK has no writer for; it is built with
 :mod:`xml.etree.ElementTree`.
@@ -26,12 +27,13 @@ from hipdyn.atomic import atomic_target, make_folder, write_bytes_atomic
 from hipdyn.errors import HipdynError, ResultsError
 
 
-def _polydata(points: np.ndarray, faces: np.ndarray, point_arrays: dict[str, np.ndarray]):
+def _polydata(points: np.ndarray, faces: np.ndarray, point_arrays: dict[str, np.ndarray],
+              dtype=np.float64):
     from vtkmodules.util.numpy_support import numpy_to_vtk, numpy_to_vtkIdTypeArray
     from vtkmodules.vtkCommonCore import vtkPoints
     from vtkmodules.vtkCommonDataModel import vtkCellArray, vtkPolyData
 
-    points = np.ascontiguousarray(points, dtype=np.float64)
+    points = np.ascontiguousarray(points, dtype=dtype)
     faces = np.asarray(faces, dtype=np.int64)
     n = len(points)
     if points.ndim != 2 or points.shape[1] != 3:
@@ -48,7 +50,7 @@ def _polydata(points: np.ndarray, faces: np.ndarray, point_arrays: dict[str, np.
                   numpy_to_vtkIdTypeArray(np.ascontiguousarray(faces.ravel()), deep=True))
     poly.SetPolys(cells)
     for name, values in point_arrays.items():
-        values = np.ascontiguousarray(values, dtype=np.float64)
+        values = np.ascontiguousarray(values, dtype=dtype)
         if values.shape != (n,):
             raise ValueError(f"point array {name} must have shape ({n},), got {values.shape}")
         arr = numpy_to_vtk(values, deep=True)
@@ -59,7 +61,7 @@ def _polydata(points: np.ndarray, faces: np.ndarray, point_arrays: dict[str, np.
 
 def write_vtp(path: str | os.PathLike, points: np.ndarray, faces: np.ndarray,
               point_arrays: dict[str, np.ndarray],
-              error: type[HipdynError] = ResultsError) -> Path:
+              error: type[HipdynError] = ResultsError, single: bool = False) -> Path:
     """Write a triangle surface with per-point arrays as VTK XML PolyData, atomically.
 
     Parameters
@@ -72,6 +74,10 @@ def write_vtp(path: str | os.PathLike, points: np.ndarray, faces: np.ndarray,
         Triangles as vertex indices.
     point_arrays : dict of str -> numpy.ndarray, shape (n,)
         Point data, units in the names.
+    single : bool
+        Points and arrays in single precision and 32-bit triangle indices (the
+        per-update series: ~7 significant digits, 1.4 nm on a 14 mm cup, for a fifth
+        less of the writer's time; the final fields stay double).
 
     Returns
     -------
@@ -81,7 +87,7 @@ def write_vtp(path: str | os.PathLike, points: np.ndarray, faces: np.ndarray,
     from vtkmodules.vtkCommonMisc import vtkErrorCode
     from vtkmodules.vtkIOXML import vtkXMLPolyDataWriter
 
-    poly = _polydata(points, faces, point_arrays)
+    poly = _polydata(points, faces, point_arrays, np.float32 if single else np.float64)
     path = Path(path)
     make_folder(path.parent, error)
     with atomic_target(path, error) as tmp:
@@ -93,6 +99,8 @@ def write_vtp(path: str | os.PathLike, points: np.ndarray, faces: np.ndarray,
         writer.SetCompressorTypeToZLib()
         # level 1: half the time of the default level for 4 % more bytes (measured, level 6)
         writer.SetCompressionLevel(1)
+        if single:
+            writer.SetIdTypeToInt32()
         # VTK prints its own multi-line C++ report of a failed write; hipdyn says it in one
         # line instead, with the file and the reason
         shown = vtkObject.GetGlobalWarningDisplay()

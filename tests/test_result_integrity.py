@@ -351,10 +351,14 @@ def test_vtp_and_pvd_read_back_with_vtk(small_result_dir):
         assert [t for t, _ in steps] == [0.25, 0.5]
         depths = []
         for _, rel in steps:
-            _, _, a = read_vtp(small_result_dir / rel)
-            depths.append(a["wear_depth_um"].max())
+            pts, tri, a = read_vtp(small_result_dir / rel)
+            # the series is single precision (the final field above is double)
+            assert pts.dtype == np.float32 and a["wear_depth_um"].dtype == np.float32
+            assert np.array_equal(tri, field.faces)
+            np.testing.assert_allclose(pts, field.vertices_m * 1e3, rtol=0, atol=2e-6)
+            depths.append(float(a["wear_depth_um"].max()))
         assert 0 < depths[0] < depths[1]
-        assert depths[1] == pytest.approx(field.depth_m.max() * 1e6, rel=1e-12, abs=0)
+        assert depths[1] == pytest.approx(field.depth_m.max() * 1e6, rel=1e-7, abs=0)
 
 
 def test_vtk_reader_sees_the_arrays(small_result_dir):
