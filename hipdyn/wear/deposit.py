@@ -1,7 +1,8 @@
 """The compiled per-row kernels of the solved wear: the grid pressure mapped to the surface
 nodes, and each node's share of the force, work, sliding and friction-work tensor.
 
-Called by :class:`hipdyn.wear.solved.SolvedWear` once per solved row of a cycle.
+Called by :class:`hipdyn.wear.solved.SolvedWear`: the rim rows one by one, the sphere rows
+that share a solve in one call of :func:`sphere_rows`.
 """
 
 from __future__ import annotations
@@ -9,10 +10,12 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
+from hipdyn.cells import cap_candidates
 from hipdyn.wear.laws import severity_at
 
-__all__ = ["add_power", "deposit", "node_pressure"]
+__all__ = ["add_power", "deposit", "node_pressure", "sphere_rows"]
 
 
 @numba.njit(cache=True)
@@ -142,3 +145,68 @@ def add_power(acc, areas, idx, val, cosn, m, force, dt, exponent):
     for j in range(m):
         acc[idx[j]] += (val[j] * scale) ** exponent * dt
 
+
+
+@numba.njit(cache=True)
+def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_unit, dx, half,
+                e, cos_min, r_cup, r_head, reuse_cup_map, cup, cup_acc, cup_band, head,
+                head_acc, head_band, cup_map, cup_count, work, peak, creep, creep_n):
+    """:func:`node_pressure` and :func:`deposit` of both surfaces for the sphere rows ``rows``
+    that share one solved field ``p_unit`` (pressure per newton) on one grid.
+
+    The per-row part of :meth:`hipdyn.wear.solved.SolvedWear.cycle`, compiled as a whole:
+    row by row, in the order and with the arithmetic of the per-row calls it replaces
+    (the figures are the same to the bit), without a Python round trip per row (that
+    loop cost about as much as the kernels it called).
+
+    ``cup``, ``head``: :class:`hipdyn.layout.SurfaceNodes`; ``*_acc``: (work, slide,
+    tensor, severe work) of each surface; ``*_band``: its severity band (p_on, p_full,
+    modulus); ``cup_map``: (indices, unit pressures, cosines) of the cup's node map of
+    this field, made on the first row when ``cup_count`` < 0 (every row when
+    ``reuse_cup_map`` is False); ``work``: (indices, values, cosines, field) buffers;
+    ``peak``: per-row peak node pressure (out); ``creep``: the cup's Σ p^n Δt (size 0:
+    the liner does not creep).  Returns the cup map's node count.
+    """
+    eye = np.eye(3)
+    sin_min = math.sqrt(1.0 - cos_min * cos_min)
+    cup_idx, cup_unit, cup_cos = cup_map
+    idx, val, cosn, p = work
+    cup_val = np.empty(cup_unit.shape[0])
+    dh_cup, sl_cup, tn_cup, sv_cup = cup_acc
+    dh_head, sl_head, tn_head, sv_head = head_acc
+    for k in range(rows.shape[0]):
+        j = rows[k]
+        f = force[j]
+        rot = rotation[j]
+        ve = velocity[j]
+        om = omega[j]
+        step = dt[j]
+        for a in range(p.shape[0]):
+            for b in range(p.shape[1]):
+                p[a, b] = p_unit[a, b] * f
+        # the cup's nodes do not move: until the next solve every row maps the same field
+        # onto the same nodes, so the map is made once per solve and scaled by the force
+        if cup_count < 0 or not reuse_cup_map:
+            cnt = cap_candidates(cup, normal[0], normal[1], normal[2], cos_min, sin_min)
+            cup_count = node_pressure(cup.directions, cup.candidates[:cnt], eye, e, normal,
+                                      t1, t2, p_unit, dx, half, r_cup, r_head, False,
+                                      cos_min, cup_idx, cup_unit, cup_cos)
+        for q in range(cup_count):
+            cup_val[q] = cup_unit[q] * f
+        peak[j] = deposit(cup.directions, eye, cup.areas_m2, cup_idx, cup_val, cup_cos,
+                          cup_count, f, ve, om, r_head, step, dh_cup, sl_cup, tn_cup,
+                          cup_band[0], cup_band[1], sv_cup, cup_band[2])
+        if creep.shape[0] > 0:
+            add_power(creep, cup.areas_m2, cup_idx, cup_val, cup_cos, cup_count, f, step,
+                      creep_n)
+        # the head's cap axis in the femur frame, Rᵀ n
+        nx = rot[0, 0] * normal[0] + rot[1, 0] * normal[1] + rot[2, 0] * normal[2]
+        ny = rot[0, 1] * normal[0] + rot[1, 1] * normal[1] + rot[2, 1] * normal[2]
+        nz = rot[0, 2] * normal[0] + rot[1, 2] * normal[1] + rot[2, 2] * normal[2]
+        cnt = cap_candidates(head, nx, ny, nz, cos_min, sin_min)
+        cnt = node_pressure(head.directions, head.candidates[:cnt], rot, e, normal, t1, t2,
+                            p, dx, half, r_cup, r_head, True, cos_min, idx, val, cosn)
+        deposit(head.directions, rot, head.areas_m2, idx, val, cosn, cnt, f, ve, om, r_head,
+                step, dh_head, sl_head, tn_head, head_band[0], head_band[1], sv_head,
+                head_band[2])
+    return cup_count

@@ -34,7 +34,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hipdyn.cells import cap_candidates
 from hipdyn.contact.gap import (
     ContactGrid,
     closing_rates,
@@ -47,7 +46,7 @@ from hipdyn.contact.rim_nodes import band_nodes
 from hipdyn.contact.rim_solver import RimSolution, RimSolver
 from hipdyn.params import Case
 from hipdyn.wear.creep import CREEP_LAWS, NoCreep, equivalent_stress
-from hipdyn.wear.deposit import add_power, deposit, node_pressure
+from hipdyn.wear.deposit import deposit, sphere_rows
 from hipdyn.wear.kinematics import (  # noqa: F401  (re-exported: callers read them here)
     MIN_FORCE_N,
     CycleKinematics,
@@ -370,7 +369,7 @@ class SolvedWear:
         val = np.empty(max(nh, nc))
         cosn = np.empty(max(nh, nc))
         cup_idx = np.empty(nc, dtype=np.int64)
-        cup_unit, cup_val, cup_cos = np.empty(nc), np.empty(nc), np.empty(nc)
+        cup_unit, cup_cos = np.empty(nc), np.empty(nc)
         cup_nodes = -1
         eye = np.eye(3)
         m = len(kin.time_s)
@@ -390,12 +389,41 @@ class SolvedWear:
         # cells of the node directions, built once per surface), ~4x fewer than the
         # cycle's candidates; the cap test in _node_pressure keeps the same nodes
         cells = {s.name: s.kernel_nodes(self.case.wear.cell_level) for s in (cup, head)}
+        rotation = np.ascontiguousarray(kin.rotation, dtype=float)
+        velocity = np.ascontiguousarray(kin.velocity_m_per_s, dtype=float)
+        omega = np.ascontiguousarray(kin.omega_rad_per_s, dtype=float)
+        dt_s = np.ascontiguousarray(kin.dt_s, dtype=float)
+        force_N = np.ascontiguousarray(kin.force_N, dtype=float)
+        creep_acc = pn_cup if pn_cup is not None else np.zeros(0)
+        field = np.empty((self.cells, self.cells))
+        pending: list[int] = []
+
+        def flush(rows: list[int], solved, cup_nodes: int) -> int:
+            """The sphere rows waiting on the field ``solved``, in one compiled call."""
+            if not rows:
+                return cup_nodes
+            grid, p_unit, e, cos_min = solved
+            work = (idx, val, cosn, field if field.shape == p_unit.shape
+                    else np.empty(p_unit.shape))
+            cup_nodes = sphere_rows(
+                np.array(rows, dtype=np.int64), force_N, rotation, velocity, omega, dt_s,
+                grid.normal, grid.t1, grid.t2, p_unit, grid.dx_m, grid.half_width_m,
+                np.asarray(e, dtype=float), cos_min, g.cup_radius_m, g.head_radius_m,
+                self.reuse_cup_map, cells[cup.name], (dh_cup, sl_cup, tn_cup, sv_cup),
+                band_cup, cells[head.name], (dh_head, sl_head, tn_head, sv_head), band_head,
+                (cup_idx, cup_unit, cup_cos), cup_nodes, work, peak_p, creep_acc,
+                float(creep_n or 0.0))
+            rows.clear()
+            return cup_nodes
+
         for j in range(m):
             f = float(kin.force_N[j])
             if f <= MIN_FORCE_N:
                 continue
             if self.on_edge(kin.centre_m[j]):
                 # on the rim edge: the band solver, its pressure onto both surfaces' nodes
+                # (the sphere rows before it first, in row order)
+                cup_nodes = flush(pending, solved, cup_nodes)
                 if (rim is None or rim_loaded % self.solve_every == 0
                         or abs(f - rim.force_N) > RIM_RESOLVE_FORCE_CHANGE * rim.force_N):
                     rim = self.solve_rim(kin.centre_m[j], f)
@@ -438,6 +466,7 @@ class SolvedWear:
                     e_peak = np.array(rim.touching_centre_m, dtype=float)
                 continue
             if solved is None or loaded % self.solve_every == 0:
+                cup_nodes = flush(pending, solved, cup_nodes)
                 cup_nodes = -1                   # the cup's node map of the new field
                 grid, sol, e = self.solve(kin.normal[j], kin.rotation[j], f, grids)
                 # nodes beyond the loaded cells (plus the interpolation's reach) read p = 0
@@ -445,59 +474,18 @@ class SolvedWear:
                 loaded_r = np.hypot(x[:, None], x[None, :])[sol.pressure_Pa > 0]
                 support = float(loaded_r.max(initial=0.0)) + 2.0 * grid.dx_m
                 cos_min = support_cos(support, g.cup_radius_m)
-                solved = (grid, sol.pressure_Pa / max(f, 1e-300), e, cos_min)
+                solved = (grid, np.ascontiguousarray(sol.pressure_Pa / max(f, 1e-300)), e,
+                          cos_min)
                 its.append(sol.iterations)
                 if kin.load_direction is not None:
                     self._track(kin, j, grid, sol)
                 approach[j] = sol.approach_m
                 radius[j] = math.sqrt(sol.contact_area_m2 / math.pi)
             loaded += 1
-            grid, p_unit, e, cos_min = solved
             if j == i_peak:
-                e_peak = np.array(e, dtype=float)
-            p = p_unit * f
-            half = grid.half_width_m
-            rot = np.ascontiguousarray(kin.rotation[j])
-            ve = kin.velocity_m_per_s[j]
-            om = kin.omega_rad_per_s[j]
-            dt = float(kin.dt_s[j])
-            for surf, r, dh, sl, tn, sv, band in (
-                    (cup, eye, dh_cup, sl_cup, tn_cup, sv_cup, band_cup),
-                    (head, rot, dh_head, sl_head, tn_head, sv_head, band_head)):
-                is_head = surf is head
-                if not self.reuse_cup_map:
-                    cup_nodes = -1               # the reference: every row maps afresh
-                if is_head or cup_nodes < 0:
-                    nl = r.T @ grid.normal           # the cap's axis in the surface's frame
-                    near = cells[surf.name].candidates[:cap_candidates(
-                        cells[surf.name], nl[0], nl[1], nl[2], cos_min,
-                        math.sqrt(1.0 - cos_min * cos_min))]
-                if is_head:
-                    cnt = node_pressure(surf.directions, near, r, e, grid.normal,
-                                        grid.t1, grid.t2, p,
-                                        grid.dx_m, half, g.cup_radius_m, g.head_radius_m,
-                                        True, cos_min, idx, val, cosn)
-                    at, pv, cs = idx, val, cosn
-                else:
-                    # the cup's nodes do not move: until the next solve every row maps the
-                    # same field (p = p_unit f) onto the same nodes, so the map is made once
-                    # per solve and scaled by the row's force (mop-uhmwpe: 26 000 cup maps
-                    # a run, 0.15 ms each, where there are 3 250 solves)
-                    if cup_nodes < 0:
-                        cup_nodes = node_pressure(surf.directions, near, r, e, grid.normal,
-                                                  grid.t1, grid.t2, p_unit, grid.dx_m, half,
-                                                  g.cup_radius_m, g.head_radius_m, False,
-                                                  cos_min, cup_idx, cup_unit, cup_cos)
-                    cnt = cup_nodes
-                    np.multiply(cup_unit[:cnt], f, out=cup_val[:cnt])
-                    at, pv, cs = cup_idx, cup_val, cup_cos
-                pm = deposit(surf.directions, r, surf.areas_m2, at, pv, cs, cnt, f, ve, om,
-                             g.head_radius_m, dt, dh, sl, tn, band[0], band[1], sv,
-                             band[2])
-                if not is_head:
-                    peak_p[j] = pm
-                    if pn_cup is not None:
-                        add_power(pn_cup, surf.areas_m2, at, pv, cs, cnt, f, dt, creep_n)
+                e_peak = np.array(solved[2], dtype=float)
+            pending.append(j)
+        flush(pending, solved, cup_nodes)
         # each surface's law turns work, sliding and cross-shear into depth
         cs_head, cs_cup = cross_shear_ratio(tn_head), cross_shear_ratio(tn_cup)
         # surface damage: a node that has worn severely keeps wearing severely under the
