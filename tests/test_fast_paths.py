@@ -111,3 +111,32 @@ def test_help_and_version_do_not_load_the_compiled_kernels(argv):
                          text=True, timeout=120, env={**os.environ, "PYTHONPATH": str(root)})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "LOADED []", out.stdout[-300:]
+
+
+def test_grouped_rows_equal_every_row_within_the_quadrature(iso_gait):
+    """Rows between two solves read the field together while the femur turns less than
+    half a head node spacing (SolvedWear.group_rows; deposit.sphere_rows): against every
+    row on its own, the worn volume of each surface within 0.1 %, its deepest node within
+    0.5 % and the field within 1 % (L1; measured 0.04, 0.14 and 0.28 % on the head), the
+    cup's peak pressures row by row to rounding."""
+    from hipdyn.params import Case
+    from hipdyn.wear.solved import CycleKinematics, SolvedWear
+    from hipdyn.wear.surface import surfaces_for
+
+    case = Case().replace(friction={"law": "none"}, wear={"mesh_level": 5})
+    kin = CycleKinematics.quasistatic(iso_gait, 1000, case.geometry.radial_clearance_m)
+    out = []
+    for group in (True, False):
+        head, cup = surfaces_for(case)
+        solver = SolvedWear(case, head, cup, cells=32, solve_every=8)
+        solver.group_rows = group
+        out.append((solver.cycle(kin), head, cup))
+    (fast, head, cup), (ref, _, _) = out
+    for name, surf in (("head_dh_m", head), ("cup_dh_m", cup)):
+        a, b = getattr(fast, name), getattr(ref, name)
+        assert not np.array_equal(a, b)          # the rows were grouped
+        assert surf.areas_m2 @ a == pytest.approx(surf.areas_m2 @ b, rel=1e-3, abs=0), name
+        assert a.max() == pytest.approx(b.max(), rel=5e-3, abs=0), name
+        assert np.abs(a - b).sum() < 0.01 * np.abs(b).sum(), name
+    np.testing.assert_allclose(fast.series["peak_pressure_Pa"], ref.series["peak_pressure_Pa"],
+                               rtol=1e-12, atol=0)

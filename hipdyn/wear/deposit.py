@@ -150,14 +150,24 @@ def add_power(acc, areas, idx, val, cosn, m, force, dt, exponent):
 @numba.njit(cache=True)
 def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_unit, dx, half,
                 e, cos_min, r_cup, r_head, reuse_cup_map, cup, cup_acc, cup_band, head,
-                head_acc, head_band, cup_map, cup_count, work, peak, creep, creep_n):
+                head_acc, head_band, cup_map, cup_count, work, peak, creep, creep_n,
+                cos_turn):
     """:func:`node_pressure` and :func:`deposit` of both surfaces for the sphere rows ``rows``
     that share one solved field ``p_unit`` (pressure per newton) on one grid.
 
-    The per-row part of :meth:`hipdyn.wear.solved.SolvedWear.cycle`, compiled as a whole:
-    row by row, in the order and with the arithmetic of the per-row calls it replaces
-    (the figures are the same to the bit), without a Python round trip per row (that
-    loop cost about as much as the kernels it called).
+    The per-row part of :meth:`hipdyn.wear.solved.SolvedWear.cycle`, compiled as a whole
+    (without a Python round trip per row: that loop cost about as much as the kernels).
+
+    Consecutive rows are taken together while the femur has turned by less than the
+    angle whose cosine is ``cos_turn`` since the first of them (``cos_turn`` > 1: every
+    row alone, the reference): their nodes read the field once, at the middle row's
+    placement and velocities, with the rows' summed Δt and their mean force
+    ``Σ F Δt / Σ Δt`` (so the load integral of every group is the rows' own).  The field
+    is the same for all of them (frozen between solves); what a group leaves out is
+    the head's node positions and the sliding speeds of the rows between, which move
+    by less than the turn times the head radius (half a node spacing in the solved
+    schedule).  Each row's peak node pressure is its own (the cup's map is the same,
+    scaled by the row's force); the liner's creep sum Σ p^n Δt is each row's own too.
 
     ``cup``, ``head``: :class:`hipdyn.layout.SurfaceNodes`; ``*_acc``: (work, slide,
     tensor, severe work) of each surface; ``*_band``: its severity band (p_on, p_full,
@@ -174,13 +184,35 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
     cup_val = np.empty(cup_unit.shape[0])
     dh_cup, sl_cup, tn_cup, sv_cup = cup_acc
     dh_head, sl_head, tn_head, sv_head = head_acc
-    for k in range(rows.shape[0]):
-        j = rows[k]
-        f = force[j]
+    n_rows = rows.shape[0]
+    k = 0
+    while k < n_rows:
+        # the group: consecutive rows while the femur has turned less than the bound
+        first = rows[k]
+        end = k + 1
+        while end < n_rows and rows[end] == rows[end - 1] + 1:
+            r0, r1 = rotation[first], rotation[rows[end]]
+            trace = 0.0
+            for a in range(3):
+                for b in range(3):
+                    trace += r0[a, b] * r1[a, b]
+            if 0.5 * (trace - 1.0) < cos_turn:
+                break
+            end += 1
+        j = rows[k + (end - 1 - k) // 2]
+        if end - k == 1:
+            f = force[j]
+            step = dt[j]
+        else:
+            step = 0.0
+            load = 0.0
+            for q in range(k, end):
+                step += dt[rows[q]]
+                load += force[rows[q]] * dt[rows[q]]
+            f = load / step if step > 0.0 else force[j]
         rot = rotation[j]
         ve = velocity[j]
         om = omega[j]
-        step = dt[j]
         for a in range(p.shape[0]):
             for b in range(p.shape[1]):
                 p[a, b] = p_unit[a, b] * f
@@ -193,12 +225,18 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
                                       cos_min, cup_idx, cup_unit, cup_cos)
         for q in range(cup_count):
             cup_val[q] = cup_unit[q] * f
-        peak[j] = deposit(cup.directions, eye, cup.areas_m2, cup_idx, cup_val, cup_cos,
-                          cup_count, f, ve, om, r_head, step, dh_cup, sl_cup, tn_cup,
-                          cup_band[0], cup_band[1], sv_cup, cup_band[2])
-        if creep.shape[0] > 0:
-            add_power(creep, cup.areas_m2, cup_idx, cup_val, cup_cos, cup_count, f, step,
-                      creep_n)
+        pm = deposit(cup.directions, eye, cup.areas_m2, cup_idx, cup_val, cup_cos,
+                     cup_count, f, ve, om, r_head, step, dh_cup, sl_cup, tn_cup,
+                     cup_band[0], cup_band[1], sv_cup, cup_band[2])
+        for q in range(k, end):
+            jq = rows[q]
+            fq = force[jq]
+            peak[jq] = pm if end - k == 1 else pm * (fq / f if f > 0.0 else 0.0)
+            if creep.shape[0] > 0:
+                for c in range(cup_count):
+                    cup_val[c] = cup_unit[c] * fq
+                add_power(creep, cup.areas_m2, cup_idx, cup_val, cup_cos, cup_count, fq,
+                          dt[jq], creep_n)
         # the head's cap axis in the femur frame, Rᵀ n
         nx = rot[0, 0] * normal[0] + rot[1, 0] * normal[1] + rot[2, 0] * normal[2]
         ny = rot[0, 1] * normal[0] + rot[1, 1] * normal[1] + rot[2, 1] * normal[2]
@@ -209,4 +247,5 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
         deposit(head.directions, rot, head.areas_m2, idx, val, cosn, cnt, f, ve, om, r_head,
                 step, dh_head, sl_head, tn_head, head_band[0], head_band[1], sv_head,
                 head_band[2])
+        k = end
     return cup_count

@@ -54,12 +54,19 @@ from hipdyn.wear.kinematics import (  # noqa: F401  (re-exported: callers read t
     write_solved_contact,
 )
 from hipdyn.wear.laws import WEAR_LAWS, Transition, cross_shear_ratio
+from hipdyn.wear.stability import node_spacing_m
 from hipdyn.wear.surface import WornSurface
 
 #: pressure tolerance of the solves along a cycle, Σ|Δp|/Σp per iteration (looser than
 #: the tests' 1e-6: against 1e-5 at every row, 1e-3 at every 8th row changed one cycle's
 #: largest depth by 1e-4 and its depth field by 5e-4 (L1) on a worn founding case)
 CYCLE_TOLERANCE = 1e-3
+#: the rows between two solves read the field together while the femur turns by less than
+#: this fraction of the head's node spacing (hipdyn.wear.deposit.sphere_rows): a head node
+#: then moves less than half a spacing between the rows of a group.  On the ISO cycle at
+#: mesh level 6 (0.1° of femur turn a row, 0.25 mm spacing) a group holds about 5 rows:
+#: the default run's figures moved by at most 0.04 %, mop-uhmwpe's (1 Mc) by 0.12 %
+ROW_GROUP_NODE_FRACTION = 0.5
 #: grid half-width at the start, in Hertz radii at the peak force
 GRID_HALF_WIDTH_HERTZ = 1.6
 #: the grid grows by this factor whenever the contact reaches its border cells
@@ -155,6 +162,10 @@ class SolvedWear:
         #: map each solved field onto the cup's nodes once per solve (False: once per row,
         #: the reference the tests compare with)
         self.reuse_cup_map = True
+        #: rows between two solves read the field together while the femur turns less
+        #: than ROW_GROUP_NODE_FRACTION of the head's node spacing (False: every row alone,
+        #: the reference the tests compare with; hipdyn.wear.deposit.sphere_rows)
+        self.group_rows = True
         self.solve_seconds = 0.0
         self.solves = 0
         self.tol = CYCLE_TOLERANCE
@@ -397,6 +408,8 @@ class SolvedWear:
         creep_acc = pn_cup if pn_cup is not None else np.zeros(0)
         field = np.empty((self.cells, self.cells))
         pending: list[int] = []
+        turn = ROW_GROUP_NODE_FRACTION * node_spacing_m(head) / g.head_radius_m
+        cos_turn = math.cos(turn) if self.group_rows else 2.0
 
         def flush(rows: list[int], solved, cup_nodes: int) -> int:
             """The sphere rows waiting on the field ``solved``, in one compiled call."""
@@ -412,7 +425,7 @@ class SolvedWear:
                 self.reuse_cup_map, cells[cup.name], (dh_cup, sl_cup, tn_cup, sv_cup),
                 band_cup, cells[head.name], (dh_head, sl_head, tn_head, sv_head), band_head,
                 (cup_idx, cup_unit, cup_cos), cup_nodes, work, peak_p, creep_acc,
-                float(creep_n or 0.0))
+                float(creep_n or 0.0), cos_turn)
             rows.clear()
             return cup_nodes
 
