@@ -140,3 +140,33 @@ def test_grouped_rows_equal_every_row_within_the_quadrature(iso_gait):
         assert np.abs(a - b).sum() < 0.01 * np.abs(b).sum(), name
     np.testing.assert_allclose(fast.series["peak_pressure_Pa"], ref.series["peak_pressure_Pa"],
                                rtol=1e-12, atol=0)
+
+
+def test_compiled_kernels_called_from_python_take_no_defaults():
+    """A numba kernel called from Python with an argument left to its default takes
+    numba's slow dispatch path at every call (0.27 ms against 3.5 µs for the deposit
+    kernel: the rim rows of a 2-Mc microseparation run lost seconds to it), so the
+    kernels Python calls have no defaults; those with one are called from compiled code
+    only (listed here)."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import numba
+
+    import hipdyn
+
+    compiled_only = {"hipdyn.contact.law_kernels.viscous_damping_coefficient"}
+    found = []
+    for info in pkgutil.walk_packages(hipdyn.__path__, "hipdyn."):
+        if info.name.startswith(("hipdyn.gait_data", "hipdyn.urdf")):
+            continue
+        module = importlib.import_module(info.name)
+        for name, obj in vars(module).items():
+            if isinstance(obj, numba.core.registry.CPUDispatcher) \
+                    and obj.py_func.__module__ == info.name:
+                defaults = [p for p in inspect.signature(obj.py_func).parameters.values()
+                            if p.default is not inspect.Parameter.empty]
+                if defaults:
+                    found.append(f"{info.name}.{name}")
+    assert found and set(found) <= compiled_only, found

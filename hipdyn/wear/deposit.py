@@ -75,10 +75,15 @@ def carried_load(areas, idx, val, cosn, m):
 
 @numba.njit(cache=True)
 def deposit(dirs, rot, areas, idx, val, cosn, m, force, ve, om, r_head, dt, work, slide,
-             tensor, p_on=math.inf, p_full=math.inf, severe=None, modulus=0.0):
+             tensor, p_on, p_full, severe, modulus):
     """Scale the node pressures to carry ``force`` along n, then add per node ``p |v_T| dt``
     (work), ``|v_T| dt`` (slide) and the friction-work tensor ``p v vᵀ/|v| dt`` in the
     node's own frame (xx, yy, zz, xy, xz, yz; head nodes: femur frame, ``Rᵀ v``).
+
+    Every argument is positional and required: a call that leaves defaults to numba takes
+    its slow dispatch path (0.27 ms a call instead of 3.5 µs; the rim rows of a 2-Mc
+    microseparation run lost 6.6 s to it).  ``severe`` None (with ``p_on`` = inf): no
+    severe work.
 
     With ``severe`` given, also ``s(p) p |v_T| dt`` of the nodes above ``p_on`` (the
     mild/severe laws' severe work, s from :func:`hipdyn.wear.laws.severity_at` of the band

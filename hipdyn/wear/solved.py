@@ -457,9 +457,11 @@ class SolvedWear:
                     cnt = self._rim_nodes(rim, surf, r, idx, val, cosn)
                     nodes = idx[:cnt]
                     work0, slide0 = dh[nodes].copy(), sl[nodes].copy()
+                    # the rim's severe work is the resolved band's (below), not the nodes'
                     deposit(surf.directions, r, surf.areas_m2, idx, val, cosn, cnt, f,
-                             kin.velocity_m_per_s[j], kin.omega_rad_per_s[j],
-                             g.head_radius_m, float(kin.dt_s[j]), dh, sl, tn)
+                            kin.velocity_m_per_s[j], kin.omega_rad_per_s[j],
+                            g.head_radius_m, float(kin.dt_s[j]), dh, sl, tn, math.inf,
+                            math.inf, None, 0.0)
                     work = dh[nodes] - work0
                     # no creep under the rim band: its GPa-scale footprint pressures are far
                     # outside any creep test, and like the rim's wear (rim_depth_m) a
