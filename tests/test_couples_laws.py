@@ -67,7 +67,8 @@ def test_deposit_accumulates_the_tensor_of_the_node_track():
     for om, n in (((w, 0, 0), 30), ((0, 0, w), 10), ((-w, 0, 0), 30), ((0, 0, -w), 10)):
         for _ in range(n):
             _deposit(dirs, np.eye(3), areas, idx, val, cosn, 1, 2.0, np.zeros(3),
-                     np.array(om, dtype=float), r, dt, work, slide, tensor)
+                     np.array(om, dtype=float), r, dt, work, slide, tensor, math.inf,
+                     math.inf, None, 0.0)
     a, b = 30 * r * w * dt, 10 * r * w * dt
     assert slide[0] == pytest.approx(2 * (a + b), rel=1e-12, abs=0)
     p = 2.0 / 1e-6                                  # the force over the node's area

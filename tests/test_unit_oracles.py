@@ -6,6 +6,8 @@ independently in numpy, at a tolerance (1e-12 relative) far below any plausible 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -32,7 +34,7 @@ def test_solved_deposit_carries_the_force_and_each_nodes_own_slip():
     work, slide = np.zeros(n), np.zeros(n)
     tensor = np.zeros((n, 6))
     pmax = _deposit(dirs, rot, areas, idx, val, cosn, n, force, ve, om, r, dt, work, slide,
-                    tensor)
+                    tensor, math.inf, math.inf, None, 0.0)
     p = val * force / np.sum(areas[idx] * val * cosn)
     assert np.sum(areas[idx] * p * cosn) == pytest.approx(force, rel=1e-12, abs=0)
     u = dirs[idx] @ rot.T

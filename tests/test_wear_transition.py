@@ -52,11 +52,11 @@ def _uniform_patch(pressure_Pa: float, case: Case, side="cup", n=7, speed=0.02, 
     # it only to correct the nodes' quadrature of the force, here exact)
     idx, val, cosn = np.arange(n), np.full(n, pressure_Pa), np.ones(n)
     work, slide, tensor, severe = np.zeros(n), np.zeros(n), np.zeros((n, 6)), np.zeros(n)
-    p_on, p_full, _ = LAW.severity_band(m, side)
+    p_on, p_full, modulus = LAW.severity_band(m, side)
     ve = np.array([speed, 0.0, 0.0])                             # tangential to the nodes
     for _ in range(steps):
         _deposit(dirs, np.eye(3), areas, idx, val, cosn, n, force, ve, np.zeros(3), 0.014, dt,
-                 work, slide, tensor, p_on, p_full, severe)
+                 work, slide, tensor, p_on, p_full, severe, modulus)
     dh = LAW.depth(m, side, work, slide, None, severe)
     k = m.factor(side)
     return float(areas @ dh), k * force * speed * dt * steps
@@ -118,7 +118,7 @@ def test_hertz_field_above_the_threshold_matches_the_closed_form(width):
     s = 0.02 * 1e-3
     _deposit(dirs, np.eye(3), np.full(n, area), np.arange(n), p, np.ones(n), n, force,
              np.array([0.02, 0.0, 0.0]), np.zeros(3), 0.014, 1e-3, work, slide, tensor,
-             *LAW.severity_band(m, "cup")[:2], severe)
+             *LAW.severity_band(m, "cup")[:2], severe, LAW.severity_band(m, "cup")[2])
     vol = area * float(LAW.depth(m, "cup", work, slide, None, severe).sum())
     frac = hertz_severe_load_fraction(p_c * (1 - width) / p0, p_c * (1 + width) / p0)
     f_exact = 2 * math.pi * a**2 * p0 / 3
@@ -364,9 +364,10 @@ def test_the_threshold_reads_the_field_not_the_quadrature_scaling():
     idx, val, cosn = np.arange(n), np.full(n, 0.98 * p_c), np.ones(n)
     force = 1.05 * 0.98 * p_c * areas.sum()
     work, slide, tensor, severe = np.zeros(n), np.zeros(n), np.zeros((n, 6)), np.zeros(n)
-    p_on, p_full, _ = LAW.severity_band(m, "cup")
+    p_on, p_full, modulus = LAW.severity_band(m, "cup")
     peak = _deposit(dirs, np.eye(3), areas, idx, val, cosn, n, force, np.array([0.02, 0, 0]),
-                    np.zeros(3), 0.014, 1e-3, work, slide, tensor, p_on, p_full, severe)
+                    np.zeros(3), 0.014, 1e-3, work, slide, tensor, p_on, p_full, severe,
+                    modulus)
     assert not severe.any()
     assert peak == pytest.approx(0.98 * p_c, rel=1e-12, abs=0)
     # the work carries the row's force all the same

@@ -162,6 +162,31 @@ def band_nodes(res: RimSolution, points: np.ndarray, areas_m2: np.ndarray, *,
     idx : (k,) int64 indices of the nodes with pressure, ascending
     pressure_Pa : (k,)
     """
+    h_max = 0.5 * math.sqrt(float(np.max(areas_m2, initial=0.0)))
+    frame, shape, grid, S, centre = _band_prepared(res, h_max)
+    place = np.zeros((5, 3))
+    place[0] = 0.0 if offset_m is None else np.asarray(offset_m, dtype=float)
+    place[1:4] = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
+    place[4, 0] = scale
+    pts = np.ascontiguousarray(points, dtype=float)
+    idx = np.empty(len(pts), dtype=np.int64)
+    val = np.empty(len(pts))
+    reach2 = reach_m * reach_m if math.isfinite(reach_m) else math.inf
+    count = _band_nodes(pts, place, np.ascontiguousarray(areas_m2, dtype=float), centre,
+                        reach2, frame, shape, grid, S, idx, val)
+    return idx[:count], val[:count]
+
+
+#: (solution, footprint half-side, its prepared arrays) of the last band prepared: the
+#: head's rim rows map one band solve onto their nodes row after row (each with its own
+#: rotation), and preparing it cost more than the compiled pass itself
+_PREPARED: list = [None, None, None]
+
+
+def _band_prepared(res: RimSolution, h_max: float):
+    """The band's frame, shape, node-reach window, integral image and centre point."""
+    if _PREPARED[0] is res and _PREPARED[1] == h_max:
+        return _PREPARED[2]
     band = res.band
     frame, shape = _band_frame(band)
     p = res.solution.pressure_Pa
@@ -173,25 +198,16 @@ def band_nodes(res: RimSolution, points: np.ndarray, areas_m2: np.ndarray, *,
     # sides' profile points: one dot product rejects the rest of the surface before any
     # arctangent, and keeps off the band the head's points far outside the cup (past the
     # rim plane, whose developed s would otherwise land on the edge)
-    h_max = 0.5 * math.sqrt(float(np.max(areas_m2, initial=0.0)))
     rho, z = profile_points(band.rim, np.array([band.centre_s_m - band.half_width_m - h_max,
                                                 band.centre_s_m + band.half_width_m + h_max]))
     theta = np.arctan2(rho, z)
     grid = np.array([band.half_length_m, band.half_width_m, band.dx_m, band.dy_m,
                      band.centre_s_m, math.cos(max(theta[0], 0.0)),
                      math.cos(min(theta[1] + h_max / band.rim.cup_radius_m, math.pi))])
-    place = np.zeros((5, 3))
-    place[0] = 0.0 if offset_m is None else np.asarray(offset_m, dtype=float)
-    place[1:4] = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
-    place[4, 0] = scale
     centre = band.points()[band.nx // 2, band.ny // 2]
-    pts = np.ascontiguousarray(points, dtype=float)
-    idx = np.empty(len(pts), dtype=np.int64)
-    val = np.empty(len(pts))
-    reach2 = reach_m * reach_m if math.isfinite(reach_m) else math.inf
-    count = _band_nodes(pts, place, np.ascontiguousarray(areas_m2, dtype=float), centre,
-                        reach2, frame, shape, grid, S, idx, val)
-    return idx[:count], val[:count]
+    prepared = (frame, shape, grid, S, centre)
+    _PREPARED[:] = [res, h_max, prepared]
+    return prepared
 
 
 def band_node_pressure(res: RimSolution, points_m: np.ndarray, areas_m2: np.ndarray
