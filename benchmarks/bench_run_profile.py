@@ -13,7 +13,8 @@ argument parser):
 * the worn-gap pressure of the measured cycles (``SolvedWear.cycle``) and, inside
   it and the tables, the half-space solves (``HalfSpaceSolver.solve``, count)
   and the box checks' FFT displacement evaluations (count; the iterations' own
-  convolutions run inside the compiled loop and cannot be timed apart);
+  convolutions run inside the compiled loop and cannot be timed apart: the run's total
+  of FFT convolutions and direct displacement updates is counted on the solvers);
 * the calibrated force tables (``build_table``, count);
 * the dynamics (``integrate_head``, calls);
 * the run's end (``_finish``: impingement, film, files);
@@ -103,9 +104,24 @@ for label, mod, attr in PARTS:
             if getattr(other, "__name__", "").startswith("hipdyn") and \
                     getattr(other, name, None) is orig:
                 setattr(other, name, new)
+# every half-space solver of the run, for its FFT convolution and direct-update counts
+# (the iterations' own convolutions run inside the compiled loop, which no timer sees)
+solvers = []
+try:
+    from hipdyn.contact import halfspace as _hs
+    _init = _hs.HalfSpaceSolver.__init__
+    def _counted(self, *a, **k):
+        _init(self, *a, **k)
+        solvers.append(self)
+    _hs.HalfSpaceSolver.__init__ = _counted
+except ImportError:
+    pass
 rc = main(ARGS)
 cpu_all, wall = time.process_time() - t0, time.perf_counter() - w0
-json.dump({"rc": rc, "cpu": cpu_all, "wall": wall, "import": t_import,
+counts = {"FFT convolutions (all half-space solves)":
+          sum(getattr(s, "convolutions", 0) for s in solvers),
+          "direct displacement updates": sum(getattr(s, "direct_updates", 0) for s in solvers)}
+json.dump({"rc": rc, "cpu": cpu_all, "wall": wall, "import": t_import, "counts": counts,
            "parts": {k: [cpu[k], calls[k]] for k in cpu}}, open(OUT, "w"))
 """
 
@@ -158,6 +174,8 @@ def main() -> int:
     for key in sorted(data["parts"], key=lambda k: -data["parts"][k][0]):
         ct, nc = data["parts"][key]
         print(f"{key:<44} {ct:8.2f} {nc:8d}")
+    for key, count in data.get("counts", {}).items():
+        print(f"{key:<44} {'':>8} {count:8d}")
     for key in ("linear_wear_cup_um_per_Mc", "linear_wear_head_um_per_Mc",
                 "volumetric_wear_total_mm3_per_Mc", "rhs_evaluations"):
         if key in wear:
