@@ -129,8 +129,9 @@ def cache_key(root: Path = PACKAGE_DIR) -> str:
     h = hashlib.sha256()
     init = (root / "__init__.py").read_text(encoding="utf-8")
     ver = re.search(r"__version__\s*=\s*['\"]([^'\"]+)", init)
+    # rocket-fft's FFT calls are compiled into the half-space kernel by symbol name
     for part in ("hipdyn", ver.group(1) if ver else "?", "numba", _version("numba"),
-                 "python", sys.version.split()[0]):
+                 "rocket-fft", _version("rocket-fft"), "python", sys.version.split()[0]):
         h.update(part.encode() + b"\0")
     for path in kernel_sources(root):
         h.update(path.relative_to(root).as_posix().encode() + b"\0")

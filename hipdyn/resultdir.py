@@ -162,26 +162,33 @@ class Manifest:
     def record(self, *paths: Path) -> None:
         """Enter files just written (paths inside the folder) and save the manifest."""
         for path in paths:
+            before = _identity(path)
             digest = _sha256(path)
             if digest is not None:
                 rel = path.relative_to(self.folder).as_posix()
                 self.files[rel] = digest
-                self._hashed[rel] = (_identity(path), digest)
+                # remembered only when nothing touched the file while it was read
+                if before is not None and _identity(path) == before:
+                    self._hashed[rel] = (before, digest)
+                else:
+                    self._hashed.pop(rel, None)
         self._save()
 
     def forget(self, rel: str) -> None:
         self.files.pop(rel, None)
         self._hashed.pop(rel, None)
 
-    def proves(self, rel: str) -> bool:
+    def proves(self, rel: str, *, hashed: bool = False) -> bool:
         """True when ``folder/rel`` is a file hipdyn wrote and nobody changed since.
 
-        A file this process hashed is not read again while its identity (device, inode,
-        size, modification and status-change times in ns) is the one it had then: any
-        write, rename onto it or metadata change moves the status-change time, which no
-        user tool can set back (to the file system's clock tick, a few ms on Linux: only a
-        same-size rewrite in place within that tick of hipdyn's own write would pass).
-        The default run's series files were re-hashed at every update: 0.3 s of its CPU.
+        Always read and hashed afresh, except with ``hashed=True``, which callers use only
+        where the answer deletes and overwrites nothing (which earlier series files the
+        ``.pvd`` index lists): there a file this process hashed is not read again while
+        its identity (device, inode, size, modification and status-change times in ns)
+        is the one it had while it was read.  On a file system with coarse or cached
+        timestamps a same-size rewrite in place could keep that identity, so no deletion
+        rests on it.  (The default run's series files were re-hashed at every update:
+        0.3 s of its CPU.)
         """
         digest = self.files.get(rel)
         if digest is None:
@@ -191,10 +198,10 @@ class Manifest:
         if identity is None:
             return False
         seen = self._hashed.get(rel)
-        if seen is not None and seen[0] == identity:
+        if hashed and seen is not None and seen[0] == identity:
             return seen[1] == digest
         current = _sha256(path)
-        if current is not None:
+        if current is not None and _identity(path) == identity:
             self._hashed[rel] = (identity, current)
         return current == digest
 
@@ -447,7 +454,7 @@ class ResultDir:
             write_vtp(out / rel, verts * 1e3, surf.faces, arrays, single=True)
             pvd = out / f"wear_{surf.name}.pvd"
             entries = [(t, f) for t, f in _pvd_entries(pvd)
-                       if f != rel and self.manifest.proves(f)]
+                       if f != rel and self.manifest.proves(f, hashed=True)]
             write_pvd(pvd, [*entries, (mc, rel)])
             self.manifest.record(out / rel, pvd)
             return

@@ -181,12 +181,36 @@ def test_coal_bvh_refitted_on_wear_equals_a_fresh_build():
     cup.depth_m = depth
     refitted = prox.penetration(e)[0]
     assert cup.bvh() is first                           # the same model, refitted
-    cup._bvh_model = (None, None)                       # forget it: build afresh
+    cup._bvh_box = None                                 # forget it: build afresh
     cup._cache = {}
     fresh = prox.penetration(e)[0]
     assert cup.bvh() is not first
     assert refitted == fresh
     assert refitted == pytest.approx(unworn - 3e-6, abs=0.2e-6)
+
+
+def test_a_copied_surface_keeps_its_own_bvh_when_the_original_wears():
+    """A copy of a surface (sharing the original's cache until it changes) keeps the
+    geometry of its own depths when the original wears and refits its BVH; a pickled
+    surface leaves the coal model out and rebuilds it."""
+    import copy
+    import pickle
+
+    case = Case()
+    g = case.geometry
+    cup = cup_surface(g.cup_radius_m, np.array([0.0, 1.0, 0.0]), 80.0, level=5)
+    e = (g.radial_clearance_m + 4e-6) * np.array([0.0, 1.0, 0.0])
+    prox = CupProximity(cup, g.head_radius_m)
+    unworn = prox.penetration(e)[0]
+    twin = copy.copy(cup)
+    depth = np.zeros(len(cup.depth_m))
+    depth[cup.directions[:, 1] > 0.9] = 3e-6
+    cup.depth_m = depth
+    assert prox.penetration(e)[0] == pytest.approx(unworn - 3e-6, abs=0.2e-6)
+    assert CupProximity(twin, g.head_radius_m).penetration(e)[0] == unworn
+    back = pickle.loads(pickle.dumps(cup))
+    assert not hasattr(back, "_bvh_box") and "bvh" not in back._cache
+    assert CupProximity(back, g.head_radius_m).penetration(e)[0] == prox.penetration(e)[0]
 
 
 @pytest.mark.parametrize("law", sorted(FRICTION_LAWS))

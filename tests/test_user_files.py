@@ -182,3 +182,30 @@ def test_a_checkpoint_with_nan_depths_is_refused(tmp_path):
         write_npz_atomic(tmp_path / "c.npz", **arrays)
         with pytest.raises(ResultsError, match="cup_depth_m holds NaN"):
             read_checkpoint(tmp_path / "c.npz", 5, 5)
+
+
+def test_a_file_changed_while_hipdyn_hashes_it_is_never_proved(tmp_path, monkeypatch):
+    """The manifest keeps a file's digest with the identity it had while it was read: a
+    write that lands during the hash (a user's editor, another process) leaves no cached
+    proof, and a deletion always re-reads the file."""
+    from hipdyn import resultdir
+
+    folder = tmp_path / "run"
+    folder.mkdir()
+    target = folder / "wear_cup.vtp"
+    target.write_bytes(b"hipdyn's bytes")
+    real = resultdir._sha256
+
+    def hash_then_edited(path):
+        digest = real(path)
+        target.write_bytes(b"the user's bytes!")     # changed right after it was read
+        return digest
+
+    manifest = resultdir.Manifest(folder)
+    monkeypatch.setattr(resultdir, "_sha256", hash_then_edited)
+    manifest.record(target)
+    monkeypatch.setattr(resultdir, "_sha256", real)
+    assert not manifest.proves("wear_cup.vtp")
+    assert not manifest.proves("wear_cup.vtp", hashed=True)
+    assert manifest.delete_own() == ["wear_cup.vtp"]
+    assert target.read_bytes() == b"the user's bytes!"

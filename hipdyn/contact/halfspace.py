@@ -253,7 +253,8 @@ def _pk_iterate(g0, p, load, tol, max_iter, limit, kernel, kf, counts):
     ``load`` = F/A; ``limit``: the largest count of changed cells whose displacement is
     summed directly (−1: never).  ``counts`` gains [FFT convolutions, direct updates].
     Returns (approach δ, iterations).  Compiled as a whole (the FFTs through rocket-fft's
-    numba bindings of the same pocketfft numpy uses) because at these grid sizes the
+    numba bindings of DUCC0, pocketfft's successor: a convolution differs from numpy's by
+    ~2e-16 of its largest value) because at these grid sizes the
     Python calls around each FFT cost as much as the transform: the 48 × 48 convolution
     takes 55 µs here against 111 µs through numpy's wrappers.
     """

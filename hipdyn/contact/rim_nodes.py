@@ -11,6 +11,7 @@ on the rim call it once per state.
 from __future__ import annotations
 
 import math
+import threading
 
 import numba
 import numpy as np
@@ -177,16 +178,17 @@ def band_nodes(res: RimSolution, points: np.ndarray, areas_m2: np.ndarray, *,
     return idx[:count], val[:count]
 
 
-#: (solution, footprint half-side, its prepared arrays) of the last band prepared: the
-#: head's rim rows map one band solve onto their nodes row after row (each with its own
-#: rotation), and preparing it cost more than the compiled pass itself
-_PREPARED: list = [None, None, None]
+#: per thread, (solution, footprint half-side, its prepared arrays) of the last band
+#: prepared: the head's rim rows map one band solve onto their nodes row after row (each
+#: with its own rotation), and preparing it cost more than the compiled pass itself
+_PREPARED = threading.local()
 
 
 def _band_prepared(res: RimSolution, h_max: float):
     """The band's frame, shape, node-reach window, integral image and centre point."""
-    if _PREPARED[0] is res and _PREPARED[1] == h_max:
-        return _PREPARED[2]
+    last = getattr(_PREPARED, "last", None)
+    if last is not None and last[0] is res and last[1] == h_max:
+        return last[2]
     band = res.band
     frame, shape = _band_frame(band)
     p = res.solution.pressure_Pa
@@ -206,7 +208,7 @@ def _band_prepared(res: RimSolution, h_max: float):
                      math.cos(min(theta[1] + h_max / band.rim.cup_radius_m, math.pi))])
     centre = band.points()[band.nx // 2, band.ny // 2]
     prepared = (frame, shape, grid, S, centre)
-    _PREPARED[:] = [res, h_max, prepared]
+    _PREPARED.last = (res, h_max, prepared)
     return prepared
 
 

@@ -171,7 +171,8 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
     is the same for all of them (frozen between solves); what a group leaves out is
     the head's node positions and the sliding speeds of the rows between, which move
     by less than the turn times the head radius (half a node spacing in the solved
-    schedule).  Each row's peak node pressure is its own (the cup's map is the same,
+    schedule); a mild/severe law's severe share reads the group's mean pressure.  Each
+    row's peak node pressure is its own (the cup's map is the same,
     scaled by the row's force); the liner's creep sum Σ p^n Δt is each row's own too.
 
     ``cup``, ``head``: :class:`hipdyn.layout.SurfaceNodes`; ``*_acc``: (work, slide,

@@ -194,30 +194,44 @@ class WornSurface:
 
         The first call builds it; after a depth change the same model gets the worn
         vertices and its bounding volumes are refitted bottom-up (the triangles do not
-        change): 0.08 s instead of a 0.14 s rebuild on the level-6 cup.
+        change): 0.08 s instead of a 0.14 s rebuild on the level-6 cup.  The model sits
+        in a box ``[model, owner, key]``: ``key`` the depth state it holds.  A copy of
+        the surface (which shares the box through its old cache) finds the key moved on
+        when the original refits and builds its own; it never refits the original's.
         """
         d = self.derived()
-        if "bvh" not in d:
+        box = d.get("bvh")
+        if box is None or box[2] != d["key"]:
             import coal
 
             verts = np.asarray(d["vertices"], dtype=float)
-            # (owner, model): a copy of this surface builds its own, never refits ours
-            owner, model = getattr(self, "_bvh_model", (None, None))
-            if owner == id(self) and model.num_vertices == len(verts):
+            box = getattr(self, "_bvh_box", None)
+            if box is not None and box[1] == id(self) and box[0].num_vertices == len(verts):
                 sv = coal.StdVec_Vec3s()
                 sv.extend(list(verts))
-                model.beginReplaceModel()
-                model.replaceSubModel(sv)
-                model.endReplaceModel(True, True)
+                box[0].beginReplaceModel()
+                box[0].replaceSubModel(sv)
+                box[0].endReplaceModel(True, True)
+                box[2] = d["key"]
             else:
                 model = coal.BVHModelOBBRSS()
                 model.beginModel(len(self.faces), len(verts))
                 model.addVertices(verts)
                 model.addTriangles(np.asarray(self.faces, dtype=np.int64))
                 model.endModel()
-                self._bvh_model = (id(self), model)
-            d["bvh"] = model
-        return d["bvh"]
+                box = self._bvh_box = [model, id(self), d["key"]]
+            d["bvh"] = box
+        return box[0]
+
+    def __getstate__(self):
+        # pickled (a dask worker's surfaces) without the coal model, which is rebuilt on
+        # first use: a worn level-5 surface pickled to 26 MB with it, 0.6 MB without
+        state = dict(self.__dict__)
+        state.pop("_bvh_box", None)
+        cache = state.get("_cache")
+        if isinstance(cache, dict) and "bvh" in cache:
+            state["_cache"] = {k: v for k, v in cache.items() if k != "bvh"}
+        return state
 
     def _lookup_grid(self) -> np.ndarray:
         n_lat = round(180.0 / LOOKUP_RESOLUTION_DEG)
