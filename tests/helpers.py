@@ -185,3 +185,19 @@ def default_sigint() -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def cycles_with_switch(case, kin, switch: str, *, cells: int, solve_every: int) -> list:
+    """:meth:`SolvedWear.cycle` of ``kin`` on fresh surfaces of ``case``, with the solver's
+    boolean attribute ``switch`` (a fast path) True, then False (its reference):
+    ``[(cycle, head, cup), (cycle, head, cup)]``."""
+    from hipdyn.wear.solved import SolvedWear
+    from hipdyn.wear.surface import surfaces_for
+
+    out = []
+    for on in (True, False):
+        head, cup = surfaces_for(case)
+        solver = SolvedWear(case, head, cup, cells=cells, solve_every=solve_every)
+        setattr(solver, switch, on)
+        out.append((solver.cycle(kin), head, cup))
+    return out

@@ -302,19 +302,15 @@ def test_the_cup_map_made_once_per_solve_equals_mapping_every_row(pe_case, iso_g
     the cup's wear, sliding, cross-shear and creep stress equal mapping every row afresh
     (what the cycle did until 2026-12-24) to rounding; a map kept across solves is far off.
     Also the compiled creep sum against its closed form."""
+    from helpers import cycles_with_switch
+
     from hipdyn.wear.deposit import add_power
-    from hipdyn.wear.solved import CycleKinematics, SolvedWear
-    from hipdyn.wear.surface import surfaces_for
+    from hipdyn.wear.solved import CycleKinematics
 
     case = pe_case.replace(wear={"mesh_level": 5})
     kin = CycleKinematics.quasistatic(iso_gait, 120, case.geometry.radial_clearance_m)
-    out = []
-    for reuse in (True, False):
-        head, cup = surfaces_for(case)
-        solver = SolvedWear(case, head, cup, cells=32, solve_every=6)
-        solver.reuse_cup_map = reuse
-        out.append(solver.cycle(kin))
-    fast, ref = out
+    (fast, _, _), (ref, _, _) = cycles_with_switch(case, kin, "reuse_cup_map", cells=32,
+                                                   solve_every=6)
     assert ref.cup_dh_m.max() > 0 and ref.cup_creep_stress_Pa.max() > 0
     for name in ("cup_dh_m", "cup_slide_m", "cup_cross_shear", "cup_creep_stress_Pa",
                  "head_dh_m"):

@@ -119,19 +119,15 @@ def test_grouped_rows_equal_every_row_within_the_quadrature(iso_gait):
     row on its own, the worn volume of each surface within 0.1 %, its deepest node within
     0.5 % and the field within 1 % (L1; measured 0.04, 0.14 and 0.28 % on the head), the
     cup's peak pressures row by row to rounding."""
+    from helpers import cycles_with_switch
+
     from hipdyn.params import Case
-    from hipdyn.wear.solved import CycleKinematics, SolvedWear
-    from hipdyn.wear.surface import surfaces_for
+    from hipdyn.wear.solved import CycleKinematics
 
     case = Case().replace(friction={"law": "none"}, wear={"mesh_level": 5})
     kin = CycleKinematics.quasistatic(iso_gait, 1000, case.geometry.radial_clearance_m)
-    out = []
-    for group in (True, False):
-        head, cup = surfaces_for(case)
-        solver = SolvedWear(case, head, cup, cells=32, solve_every=8)
-        solver.group_rows = group
-        out.append((solver.cycle(kin), head, cup))
-    (fast, head, cup), (ref, _, _) = out
+    (fast, head, cup), (ref, _, _) = cycles_with_switch(case, kin, "group_rows", cells=32,
+                                                        solve_every=8)
     for name, surf in (("head_dh_m", head), ("cup_dh_m", cup)):
         a, b = getattr(fast, name), getattr(ref, name)
         assert not np.array_equal(a, b)          # the rows were grouped

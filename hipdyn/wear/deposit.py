@@ -179,14 +179,15 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
     tensor, severe work) of each surface; ``*_band``: its severity band (p_on, p_full,
     modulus); ``cup_map``: (indices, unit pressures, cosines) of the cup's node map of
     this field, made on the first row when ``cup_count`` < 0 (every row when
-    ``reuse_cup_map`` is False); ``work``: (indices, values, cosines, field) buffers;
+    ``reuse_cup_map`` is False); ``work``: (indices, values, cosines) buffers;
     ``peak``: per-row peak node pressure (out); ``creep``: the cup's Σ p^n Δt (size 0:
     the liner does not creep).  Returns the cup map's node count.
     """
     eye = np.eye(3)
     sin_min = math.sqrt(1.0 - cos_min * cos_min)
     cup_idx, cup_unit, cup_cos = cup_map
-    idx, val, cosn, p = work
+    idx, val, cosn = work
+    p = np.empty_like(p_unit)            # the row's field, p_unit × F
     cup_val = np.empty(cup_unit.shape[0])
     dh_cup, sl_cup, tn_cup, sv_cup = cup_acc
     dh_head, sl_head, tn_head, sv_head = head_acc

@@ -406,7 +406,6 @@ class SolvedWear:
         dt_s = np.ascontiguousarray(kin.dt_s, dtype=float)
         force_N = np.ascontiguousarray(kin.force_N, dtype=float)
         creep_acc = pn_cup if pn_cup is not None else np.zeros(0)
-        field = np.empty((self.cells, self.cells))
         pending: list[int] = []
         turn = ROW_GROUP_NODE_FRACTION * node_spacing_m(head) / g.head_radius_m
         cos_turn = math.cos(turn) if self.group_rows else 2.0
@@ -416,15 +415,13 @@ class SolvedWear:
             if not rows:
                 return cup_nodes
             grid, p_unit, e, cos_min = solved
-            work = (idx, val, cosn, field if field.shape == p_unit.shape
-                    else np.empty(p_unit.shape))
             cup_nodes = sphere_rows(
                 np.array(rows, dtype=np.int64), force_N, rotation, velocity, omega, dt_s,
                 grid.normal, grid.t1, grid.t2, p_unit, grid.dx_m, grid.half_width_m,
                 np.asarray(e, dtype=float), cos_min, g.cup_radius_m, g.head_radius_m,
                 self.reuse_cup_map, cells[cup.name], (dh_cup, sl_cup, tn_cup, sv_cup),
                 band_cup, cells[head.name], (dh_head, sl_head, tn_head, sv_head), band_head,
-                (cup_idx, cup_unit, cup_cos), cup_nodes, work, peak_p, creep_acc,
+                (cup_idx, cup_unit, cup_cos), cup_nodes, (idx, val, cosn), peak_p, creep_acc,
                 float(creep_n or 0.0), cos_turn)
             rows.clear()
             return cup_nodes
