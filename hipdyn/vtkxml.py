@@ -8,9 +8,11 @@ update with the predicted millions of cycles as its time value, so ParaView
 plays the running-in as an animation.
 
 The ``.vtp`` files are written by VTK's own ``vtkXMLPolyDataWriter`` (binary,
-zlib-compressed at level 1, base64-free "appended" layout; the per-update series in single
-precision, the final fields in double), to a temporary file that is
-then renamed, like every hipdyn result file.  The ``.pvd`` is a tiny XML index
+base64-free "appended" layout), to a temporary file that is then renamed, like every
+hipdyn result file.  The final fields are in double precision, zlib-compressed at
+level 1; the per-update series in single precision, LZ4-compressed (VTK ≥ 8.1,
+ParaView ≥ 5.5 read it): on the level-6 cup a frame takes 2.9 ms of CPU instead of
+15 ms with zlib, for twice the bytes (0.87 MB against 0.44 MB).  The ``.pvd`` is a tiny XML index
 ParaView defines and VTK has no writer for; it is built with
 :mod:`xml.etree.ElementTree`.
 """
@@ -75,9 +77,9 @@ def write_vtp(path: str | os.PathLike, points: np.ndarray, faces: np.ndarray,
     point_arrays : dict of str -> numpy.ndarray, shape (n,)
         Point data, units in the names.
     single : bool
-        Points and arrays in single precision and 32-bit triangle indices (the
-        per-update series: ~7 significant digits, 1.4 nm on a 14 mm cup, for a fifth
-        less of the writer's time; the final fields stay double).
+        Points and arrays in single precision, 32-bit triangle indices and LZ4
+        compression (the per-update series: ~7 significant digits, 1.4 nm on a 14 mm
+        cup, for a fifth of the writer's time; the final fields stay double, zlib).
 
     Returns
     -------
@@ -96,11 +98,15 @@ def write_vtp(path: str | os.PathLike, points: np.ndarray, faces: np.ndarray,
         writer.SetInputData(poly)
         writer.SetDataModeToAppended()
         writer.EncodeAppendedDataOff()
-        writer.SetCompressorTypeToZLib()
-        # level 1: half the time of the default level for 4 % more bytes (measured, level 6)
-        writer.SetCompressionLevel(1)
         if single:
+            # the series: a run writes one frame per surface and update, so the writer's
+            # time counts (LZ4 a fifth of zlib's, benchmarks/bench_run_profile.py)
+            writer.SetCompressorTypeToLZ4()
             writer.SetIdTypeToInt32()
+        else:
+            writer.SetCompressorTypeToZLib()
+            # level 1: half the time of the default level for 4 % more bytes (level 6)
+            writer.SetCompressionLevel(1)
         # VTK prints its own multi-line C++ report of a failed write; hipdyn says it in one
         # line instead, with the file and the reason
         shown = vtkObject.GetGlobalWarningDisplay()

@@ -338,6 +338,8 @@ def test_vtp_and_pvd_read_back_with_vtk(small_result_dir):
     for name in ("head", "cup"):
         field = res.wear[name]
         points, faces, arrays = read_vtp(small_result_dir / f"wear_{name}.vtp")
+        head = (small_result_dir / f"wear_{name}.vtp").read_bytes()[:400]
+        assert b'compressor="vtkZLibDataCompressor"' in head
         assert set(arrays) == {"wear_depth_um", "wear_rate_um_per_Mc", "node_area_mm2"}
         np.testing.assert_allclose(points, field.vertices_m * 1e3, rtol=0, atol=1e-12)
         assert np.array_equal(faces, field.faces)
@@ -352,8 +354,10 @@ def test_vtp_and_pvd_read_back_with_vtk(small_result_dir):
         depths = []
         for _, rel in steps:
             pts, tri, a = read_vtp(small_result_dir / rel)
-            # the series is single precision (the final field above is double)
+            # the series is single precision, LZ4 (the final field above is double, zlib)
             assert pts.dtype == np.float32 and a["wear_depth_um"].dtype == np.float32
+            assert b'compressor="vtkLZ4DataCompressor"' in (small_result_dir / rel
+                                                              ).read_bytes()[:400]
             assert np.array_equal(tri, field.faces)
             np.testing.assert_allclose(pts, field.vertices_m * 1e3, rtol=0, atol=2e-6)
             depths.append(float(a["wear_depth_um"].max()))
