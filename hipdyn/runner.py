@@ -44,7 +44,7 @@ from hipdyn.run_inputs import check_resumable, check_run_inputs, gait_warnings, 
 from hipdyn.simulate import CycleResult, Simulation
 from hipdyn.units import CYCLES_PER_MC
 from hipdyn.wear.guards import NO_GEOMETRY_CHECK, add_warnings, geometry_check, guard_warnings
-from hipdyn.wear.schedule import fixed_updates, schedule_for
+from hipdyn.wear.schedule import schedule_for
 from hipdyn.wear.surface import WornSurface, surfaces_for
 
 log = logging.getLogger("hipdyn")
@@ -54,7 +54,7 @@ _CENTRE_COLUMNS = [TIMESERIES_COLUMNS.index(f"head_centre_{a}_um") for a in "xyz
 
 #: geometry updates one run may make (the adaptive ΔN of a 20-Mc run needs about 100)
 MAX_UPDATES = 20_000
-#: ParaView snapshots (vtk/*.vtp) per run at most: long runs keep every k-th update
+#: ParaView snapshots (vtk/*.vtp) per run at most: one per horizon/VTK_MAX_SNAPSHOTS of cycles
 VTK_MAX_SNAPSHOTS = 100
 
 __all__ = ["CaseRunner", "run_case"]
@@ -89,7 +89,12 @@ class CaseRunner:
         self.schedule = s = schedule_for(self.case, gait, self.head, self.cup)
         self.progress = Progress(progress, self.out, self.case.wear, s.n_updates,
                                  s.warmup_cycles + s.measured_cycles)
-        self._snapshot_stride = math.ceil(fixed_updates(self.case) / VTK_MAX_SNAPSHOTS)
+        # the series' frames lie at least horizon / VTK_MAX_SNAPSHOTS apart in cycles (the
+        # adaptive ΔN of a 20-Mc run takes 164 updates, a third of them in its first Mc:
+        # a frame per update cost 10 s of its 143 s and 140 MB)
+        w = self.case.wear
+        self._frame_Mc = w.horizon_Mc / VTK_MAX_SNAPSHOTS if w.enabled else 0.0
+        self._frame = -1
         self._last_state = np.zeros(6)
         #: the last update's step (its per-cycle increments: the rates a projection extends)
         self.last_step = None
@@ -231,7 +236,9 @@ class CaseRunner:
 
     def _checkpoint(self, st: RunState) -> None:
         """After every update: snapshot, checkpoint, status and the progress line."""
-        if self.case.wear.enabled and st.mc_done > 0 and st.update % self._snapshot_stride == 0:
+        frame = self._frame_of(st.mc_done)
+        if self.case.wear.enabled and st.mc_done > 0 and frame != self._frame:
+            self._frame = frame
             for surf in (self.head, self.cup):
                 self.dir.write_wear_field(surf, st.mc_done, update=st.update)
         st.schedule.update(self.schedule.state())
@@ -239,6 +246,11 @@ class CaseRunner:
                                                     self.case.to_toml()))
         self.dir.set_state(STATE_RUNNING, **self._status(st))
         self.progress.update_done(st)
+
+    def _frame_of(self, mc_done: float) -> int:
+        """The series frame an update ending at ``mc_done`` falls in (one file per frame:
+        the first update of each; the horizon, a whole frame, always starts one)."""
+        return math.floor(mc_done / self._frame_Mc + 1e-9) if self._frame_Mc > 0 else 0
 
     def _start(self, resume: bool) -> RunState:
         """The state to start from (a new run writes its inputs, a resumed one is checked)."""
@@ -250,6 +262,7 @@ class CaseRunner:
             check_resumable(self.out, self.case, z)
             # killed before the first checkpoint: the inputs are saved, start from the top
             st = self._restore(z) if z is not None else st
+            self._frame = self._frame_of(st.mc_done) if st.mc_done > 0 else -1
             self.dir.clean_snapshots(after_update=st.update)
             log.info("%s: resuming after update %d", self.out, st.update)
         else:

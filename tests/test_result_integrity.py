@@ -435,3 +435,18 @@ def test_ply_writer_is_the_plain_ascii_format(tmp_path):
              *[" ".join(f"{x:.9g}" for x in row) for row in cols],
              *[f"3 {a} {b} {c}" for a, b, c in f]]
     assert (tmp_path / "m.ply").read_text() == "\n".join(lines) + "\n"
+
+
+def test_series_frames_are_spaced_in_cycles(tmp_path, small_case, iso_gait, monkeypatch):
+    """One frame per horizon / VTK_MAX_SNAPSHOTS: the first update in each, and the last."""
+    import hipdyn.runner as runner
+
+    monkeypatch.setattr(runner, "VTK_MAX_SNAPSHOTS", 2)
+    case = small_case.replace(wear={"horizon_Mc": 1.0, "update_interval_Mc": 0.25})
+    out = tmp_path / "r"
+    runner.run_case(case, iso_gait, out)
+    # updates end at 0.25, 0.5, 0.75, 1.0 Mc; frames of 0.5 Mc: 0.75 shares 0.5's
+    for name in ("head", "cup"):
+        assert [t for t, _ in read_pvd(out / f"wear_{name}.pvd")] == [0.25, 0.5, 1.0]
+        assert sorted(p.name for p in (out / "vtk").glob(f"wear_{name}_u*.vtp")) == [
+            f"wear_{name}_u0001.vtp", f"wear_{name}_u0002.vtp", f"wear_{name}_u0004.vtp"]
