@@ -119,3 +119,22 @@ def test_a_warm_start_on_one_cell_grows_to_the_contact(box):
     assert np.count_nonzero(sol.pressure_Pa) == np.count_nonzero(cold.pressure_Pa)
     assert sol.approach_m == pytest.approx(cold.approach_m, rel=1e-5, abs=0)
     assert sol.pressure_Pa.max() == pytest.approx(cold.pressure_Pa.max(), rel=1e-4, abs=0)
+
+
+@pytest.mark.parametrize("scale", [0.2, 1.0, 5.0])
+def test_a_cold_solve_on_a_guessed_box_is_the_whole_grids(scale):
+    """A cold solve's box from an expected approach (the table's λ solves): far too
+    small (the box must grow to the contact), about right, or far too large, the
+    solution is the whole grid's.  Paraboloid of the founding pair, 3 kN, off centre."""
+    n, dx, f = 48, 0.25e-3, 3000.0
+    x = (np.arange(n) + 0.5) * dx - 0.5 * n * dx
+    gap = ((x[:, None] - 1.2e-3) ** 2 + (x[None, :] + 0.8e-3) ** 2) / (2.0 * RSTAR)
+    whole = HalfSpaceSolver(n, dx, ESTAR).solve(gap, f, tol=1e-7)
+    solver = HalfSpaceSolver(n, dx, ESTAR)
+    sol = solver.solve(gap, f, tol=1e-7, approach_guess_m=scale * whole.approach_m)
+    assert np.count_nonzero(sol.pressure_Pa) == np.count_nonzero(whole.pressure_Pa)
+    assert sol.approach_m == pytest.approx(whole.approach_m, rel=1e-5, abs=0)
+    np.testing.assert_allclose(sol.pressure_Pa, whole.pressure_Pa, rtol=0,
+                               atol=1e-4 * whole.pressure_Pa.max())
+    # the box was used: the iteration ran on part of the grid (a miss grew it)
+    assert (solver.box_misses > 0) == (scale < 0.5)

@@ -31,6 +31,7 @@ depths; so head and cup wear enter node by node.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -290,11 +291,22 @@ def gap_minimum(gap: np.ndarray, branch: np.ndarray | None = None
 
 
 def closing_rates(grid: ContactGrid) -> np.ndarray:
-    """(cells, cells) cos θ of every cell: how fast its gap closes per metre along n."""
-    x = grid.centres_m()
+    """(cells, cells) cos θ of every cell: how fast its gap closes per metre along n.
+
+    Read-only: it depends on the grid's size alone, so it is computed once per size
+    (a cycle solves on one size: 125 rows a cycle computed the same array).
+    """
+    return _closing_rates(grid.cells, grid.half_width_m, grid.r_cup_m)
+
+
+@functools.lru_cache(maxsize=32)
+def _closing_rates(cells: int, half_width_m: float, r_cup_m: float) -> np.ndarray:
+    x = (np.arange(cells) + 0.5) * (2.0 * half_width_m / cells) - half_width_m
     # the arithmetic of closing_rate, cell by cell (the same value to the last bit)
-    rho2 = (x[:, None] ** 2 + x[None, :] ** 2) / grid.r_cup_m**2
-    return np.sqrt(np.maximum(1.0 - rho2, 1e-6))
+    rho2 = (x[:, None] ** 2 + x[None, :] ** 2) / r_cup_m**2
+    out = np.sqrt(np.maximum(1.0 - rho2, 1e-6))
+    out.flags.writeable = False
+    return out
 
 
 def closing_rate(grid: ContactGrid, cell: tuple[int, int]) -> float:

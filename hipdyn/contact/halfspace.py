@@ -160,7 +160,8 @@ class HalfSpaceSolver:
 
     def solve(self, gap_m: np.ndarray, force_N: float, warm: np.ndarray | None = None,
               tol: float = PRESSURE_TOLERANCE, max_iter: int = MAX_ITERATIONS,
-              direct: bool = True, box: bool = True) -> ContactSolution:
+              direct: bool = True, box: bool = True, approach_guess_m: float | None = None
+              ) -> ContactSolution:
         """Pressure carrying ``force_N`` on the rigid gap ``gap_m`` (n, m) [m].
 
         ``warm``: a previous pressure field (any scale) to start from; otherwise
@@ -188,6 +189,11 @@ class HalfSpaceSolver:
           take those cells in and the iteration goes on from where it is.  On the
           worn founding case the box is about half the grid (the contact a quarter):
           −18 % CPU on a cycle's solves, −15 % on a table's.
+
+        ``approach_guess_m``: the box of a cold solve (without ``warm``), from an
+        approach the caller expects (the table's λ solves: the calibration direction's
+        own at the same force); it depends on the arguments only, so a resumed run
+        repeats an uninterrupted one.  None: a cold solve runs on the whole grid.
         """
         g0 = np.asarray(gap_m, dtype=float)
         area = self.cell_area
@@ -203,6 +209,8 @@ class HalfSpaceSolver:
         if box and p is not None and self._last is not None:
             guess = (self._last[0] * (force_N / self._last[1]) ** (2.0 / 3.0)
                      * BOX_APPROACH_FRACTION)
+        elif box and p is None and approach_guess_m is not None and approach_guess_m > 0.0:
+            guess = approach_guess_m * BOX_APPROACH_FRACTION
         lo = (0, 0, self.n, self.m) if guess is None else _box(g0 <= guess, None, self.n, self.m)
         it = 0
         while True:

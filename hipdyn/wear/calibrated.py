@@ -339,10 +339,13 @@ def _refine(coarse: np.ndarray, stride: int) -> np.ndarray:
 
 
 def _scale_map(solver: SolvedWear, normal, rotation, grids, reach: np.ndarray,
-               force_ref: float) -> np.ndarray:
+               force_ref: float, approach_ref: float) -> np.ndarray:
     """(K, K) log λ: the solver's approach at ``force_ref`` over each node, over n_j's.
 
     A ratio of two approaches on one grid, the curve's (:data:`SCALE_TOLERANCE`).
+    ``approach_ref``: the curve's approach along n_j at ``force_ref``, each node's box
+    (:meth:`hipdyn.contact.halfspace.HalfSpaceSolver.solve`; a node whose contact
+    reaches past it grows it).
     """
     dirs = map_directions(normal)
     stride = 1 if solver.foundation else SCALE_STRIDE
@@ -359,7 +362,8 @@ def _scale_map(solver: SolvedWear, normal, rotation, grids, reach: np.ndarray,
         # spot at the load peak (1.08x the load); cold costs about twice the iterations
         solver._warm = None
         solver._reach = float(reach[i, j])
-        _, sol, e = solver.solve(dirs[i, j], rotation, force_ref, grids)
+        _, sol, e = solver.solve(dirs[i, j], rotation, force_ref, grids,
+                                 approach_guess_m=approach_ref)
         if sol.contact_area_m2 > 0.0:
             approach[p, q] = float(np.linalg.norm(e)) - float(reach[i, j])
     ref = approach[k // stride, k // stride]
@@ -403,7 +407,8 @@ def build_table(solver: SolvedWear, kin: CycleKinematics, rows: int = 50) -> Wor
             _, _, e = solver.solve(n, rot, float(f), grids)
             approach.append(float(np.linalg.norm(e)) - s)
         ld = _increasing_log_approach(np.asarray(approach), forces)
-        out["l"].append(_scale_map(scaler, n, rot, grids, reach, float(forces[ref])))
+        out["l"].append(_scale_map(scaler, n, rot, grids, reach, float(forces[ref]),
+                                   approach[ref]))
         out["phase"].append(kin.time_s[j])
         out["n"].append(n)
         out["tan"].append(np.array(tangent_basis(n)))

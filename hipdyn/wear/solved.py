@@ -186,13 +186,15 @@ class SolvedWear:
             self._solver = HalfSpaceSolver(self.cells, dx, self.estar)
         self._warm = None
 
-    def solve(self, normal, rotation, force_N: float, grids=None):
+    def solve(self, normal, rotation, force_N: float, grids=None,
+              approach_guess_m: float | None = None):
         """Pressure on the current worn gap for one state; returns (grid, solution, centre e).
 
         The head centre lies on the line of n; its distance from the cup centre is
         set so that the rigid gap just closes (min g = 0) and the solver's approach
         δ is then the elastic approach.  The grid grows until the contact clears
-        its border cells.
+        its border cells.  ``approach_guess_m``: a cold half-space solve's box
+        (:meth:`HalfSpaceSolver.solve`).
         """
         g = self.case.geometry
         if grids is None:
@@ -227,7 +229,8 @@ class SolvedWear:
             else:
                 # the half-space keeps Hertz's uniform approach (its δ(1 − cos θ) is
                 # below 0.1 µm, 0.5 % of the unworn peak)
-                sol = self._solver.solve(touching, force_N, warm=self._warm, tol=self.tol)
+                sol = self._solver.solve(touching, force_N, warm=self._warm, tol=self.tol,
+                                         approach_guess_m=approach_guess_m)
             self.solve_seconds += time.perf_counter() - start
             self.solves += 1
             p = sol.pressure_Pa
