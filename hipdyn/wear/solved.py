@@ -163,6 +163,7 @@ class SolvedWear:
         self._solver = None
         self._warm = None
         self._reach = None
+        self._worn_for = (None, None, False)
         #: map each solved field onto the cup's nodes once per solve (False: once per row,
         #: the reference the tests compare with)
         self.reuse_cup_map = True
@@ -201,7 +202,11 @@ class SolvedWear:
             grids = (self.cup.derived()["grid"], self.head.derived()["grid"])
         if self._solver is None:
             self._make_solver()
-        worn = self.cup.worn or self.head.worn
+        # whether to read the depths at all (a speed switch: unworn grids hold zeros), once
+        # per pair of lookup grids (new arrays whenever a depth changes: WornSurface.derived)
+        if self._worn_for[0] is not grids[0] or self._worn_for[1] is not grids[1]:
+            self._worn_for = (grids[0], grids[1], self.cup.worn or self.head.worn)
+        worn = self._worn_for[2]
         for _ in range(8):
             grid = ContactGrid.around(normal, self.half_width, self.cells, g.cup_radius_m)
             reach = self._reach if self._reach is not None else g.radial_clearance_m
