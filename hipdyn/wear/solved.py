@@ -202,8 +202,7 @@ class SolvedWear:
             grids = (self.cup.derived()["grid"], self.head.derived()["grid"])
         if self._solver is None:
             self._make_solver()
-        # whether to read the depths at all (a speed switch: unworn grids hold zeros), once
-        # per pair of lookup grids (new arrays whenever a depth changes: WornSurface.derived)
+        # read the depths at all? Once per pair of lookup grids (new at every depth change)
         if self._worn_for[0] is not grids[0] or self._worn_for[1] is not grids[1]:
             self._worn_for = (grids[0], grids[1], self.cup.worn or self.head.worn)
         worn = self._worn_for[2]
