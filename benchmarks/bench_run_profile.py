@@ -4,7 +4,7 @@ Runs ``hipdyn run`` (default case unless ``--args`` says otherwise) of the
 hipdyn tree ``--tree`` in a child process, each part's function wrapped in a
 CPU timer (:func:`time.process_time`: user + sys of the process, so a job of
 someone else on shared cores inflates it less than the wall time), and prints
-the CPU of each part of the run (the modules holding the parts are imported
+the CPU and wall time of each part of the run (the modules holding the parts are imported
 before ``main()``, so their import counts in the whole process, not in the
 argument parser):
 
@@ -59,33 +59,42 @@ PARTS = (
     ("building the argument parser", "hipdyn.cli", "build_parser"),
 )
 
-# The child wraps each part's function in a CPU timer (process_time: user + sys) and
-# rebinds every module global that held the original, so ``from x import f`` callers are
-# timed too.  A timer costs ~1 µs a call: unlike cProfile it leaves the run's CPU as it is.
+# The child wraps each part's function in a timer and rebinds every module global that
+# held the original, so ``from x import f`` callers are timed too.  A timer costs ~1 µs a
+# call: unlike cProfile it leaves the run's CPU as it is.  On the main thread a part's
+# CPU is the process's (user + sys of all threads: the table's worker threads run while
+# the main thread waits in the part); on a worker thread it is that thread's own, and
+# the part is listed under the main thread's innermost part.  Wall time beside it.
 _CHILD = r"""
-import importlib, json, sys, time
+import importlib, json, sys, threading, time
 from collections import defaultdict
 t0 = time.process_time(); w0 = time.perf_counter()
 from hipdyn.cli import main
 t_import = time.process_time() - t0
 PARTS = PARTS_LIST
-stack, cpu, calls = [], defaultdict(float), defaultdict(int)
+local, main_stack = threading.local(), []
+cpu, walls, calls = defaultdict(float), defaultdict(float), defaultdict(int)
+lock = threading.Lock()
 def wrap(label, fn):
     def timed(*a, **k):
-        where = stack[-1] if stack else None
+        on_main = threading.current_thread() is threading.main_thread()
+        stack = main_stack if on_main else local.__dict__.setdefault("stack", [])
+        where = stack[-1] if stack else (None if on_main or not main_stack else main_stack[-1])
         stack.append(label)
-        c = time.process_time()
+        clock = time.process_time if on_main else time.thread_time
+        c, w = clock(), time.perf_counter()
         try:
             return fn(*a, **k)
         finally:
-            dt = time.process_time() - c
+            dt, dw = clock() - c, time.perf_counter() - w
             stack.pop()
             if label not in stack:           # recursion: the outermost call only
-                cpu[label] += dt
-                calls[label] += 1
-                if where is not None:
-                    cpu[label + " | in " + where] += dt
-                    calls[label + " | in " + where] += 1
+                with lock:
+                    keys = [label] + ([label + " | in " + where] if where is not None else [])
+                    for key in keys:
+                        cpu[key] += dt
+                        walls[key] += dw
+                        calls[key] += 1
     return timed
 for label, mod, attr in PARTS:
     try:
@@ -122,7 +131,7 @@ counts = {"FFT convolutions (all half-space solves)":
           sum(getattr(s, "convolutions", 0) for s in solvers),
           "direct displacement updates": sum(getattr(s, "direct_updates", 0) for s in solvers)}
 json.dump({"rc": rc, "cpu": cpu_all, "wall": wall, "import": t_import, "counts": counts,
-           "parts": {k: [cpu[k], calls[k]] for k in cpu}}, open(OUT, "w"))
+           "parts": {k: [cpu[k], calls[k], walls[k]] for k in cpu}}, open(OUT, "w"))
 """
 
 
@@ -166,14 +175,14 @@ def main() -> int:
         summary = Path(out) / "summary.json"
         wear = json.loads(summary.read_text()) if summary.is_file() else {}
     print(f"tree {tree}")
-    print(f"{'part':<44} {'CPU s':>8} {'calls':>8}")
+    print(f"{'part':<44} {'CPU s':>8} {'calls':>8} {'wall s':>8}")
     print(f"{'whole process (user+sys)':<44} {data['child_cpu']:8.2f}   "
           f"wall {data['child_wall']:.2f} s")
     print(f"{'main()':<44} {data['cpu']:8.2f}   wall {data['wall']:.2f} s")
     print(f"{'importing hipdyn.cli':<44} {data['import']:8.2f}")
     for key in sorted(data["parts"], key=lambda k: -data["parts"][k][0]):
-        ct, nc = data["parts"][key]
-        print(f"{key:<44} {ct:8.2f} {nc:8d}")
+        ct, nc, wt = data["parts"][key]
+        print(f"{key:<44} {ct:8.2f} {nc:8d} {wt:8.2f}")
     for key, count in data.get("counts", {}).items():
         print(f"{key:<44} {'':>8} {count:8d}")
     for key in ("linear_wear_cup_um_per_Mc", "linear_wear_head_um_per_Mc",

@@ -331,6 +331,10 @@ def main(argv: list[str] | None = None) -> int:
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="hipdyn: %(message)s")
     try:
+        if args.command in ("run", "sweep", "study"):
+            from hipdyn.threads import solve_threads
+
+            solve_threads(1)           # a bad HIPDYN_THREADS is refused before any work
         return int(args.func(args) or 0)
     except HipdynError as exc:
         _traceback_if(args.verbose)

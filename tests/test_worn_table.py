@@ -653,3 +653,25 @@ def test_a_friction_cycle_on_the_crept_pocket_costs_the_frictionless_steps(iso_g
     assert peak <= 1.02 and peak0 <= 1.02
     assert rhs <= 1.2 * rhs0
     assert rhs_regularised > 1.3 * rhs       # the stick the elastic spring replaces
+
+
+def test_a_table_is_the_same_on_one_thread_and_on_three(case, rim_pocket, monkeypatch):
+    """The rows are independent: one thread and three (more than this machine's two
+    cores, so rows finish out of order) give the same table to the last bit, the same
+    solve count, and the solver keeps the widest grid any row grew to."""
+    head, cup, kin, _, _ = rim_pocket
+    built = {}
+    for threads in ("1", "3"):
+        monkeypatch.setenv("HIPDYN_THREADS", threads)
+        solver = SolvedWear(case, head, cup, cells=32)
+        # a grid too narrow for the rows' contacts: each row grows it
+        solver.half_width *= 0.4
+        narrow = solver.half_width
+        table = build_table(solver, kin, rows=7)
+        built[threads] = (table, solver.solves, solver.half_width)
+    (one, n1, w1), (three, n3, w3) = built["1"], built["3"]
+    for name in ("phase_s", "normal", "log_approach", "log_force", "reach_map_m",
+                 "log_scale_map"):
+        np.testing.assert_array_equal(getattr(one, name), getattr(three, name), err_msg=name)
+    assert n1 == n3 > 7 * 32
+    assert w1 == w3 > narrow

@@ -99,7 +99,7 @@ def _gap_at(ux, uy, uz, e, r, grid_cup, grid_head, r_cup, r_head, worn, rim):
     return g
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _gap_at_directions(dirs, e, r, grid_cup, grid_head, r_cup, r_head, worn, rim):
     out = np.empty(dirs.shape[0])
     for i in range(dirs.shape[0]):
@@ -176,7 +176,7 @@ class ContactGrid:
                                                                              self.cells)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _grid_directions(cells, half_width, r_cup, t1, t2, n):
     """(cells², 3) unit cup directions of a contact grid's cell centres (row-major).
 
@@ -222,7 +222,7 @@ def gap_on_grid(grid: ContactGrid, e, r, grid_cup, grid_head, r_cup, r_head,
 ON_BEARING, ON_RIM_EDGE, ON_FACE = 0, 1, 2
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _branches(dirs, r_cup, rim):
     out = np.zeros(dirs.shape[0], dtype=np.int8)
     ax, ay, az, cos_b, sin_b, r_edge = rim[0], rim[1], rim[2], rim[3], rim[4], rim[5]

@@ -254,7 +254,7 @@ class HalfSpaceSolver:
         return ContactSolution(p, approach, it, 0.0)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _pk_iterate(g0, p, load, tol, max_iter, limit, kernel, kf, counts):
     """The iteration of :meth:`HalfSpaceSolver._iterate`, compiled: ``p`` in place.
 
@@ -298,7 +298,7 @@ def _pk_iterate(g0, p, load, tol, max_iter, limit, kernel, kf, counts):
     return approach, it
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _convolve(p, kf):
     """``K * p`` on the (n, m) grid of p, ``kf`` the rfft2 of K in DC-FFT layout (2n, 2m).
 

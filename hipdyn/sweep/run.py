@@ -37,6 +37,7 @@ from hipdyn.sweep.spec import (
     SweepCase,
 )
 from hipdyn.sweep.table import sweep_table, write_sweep_outputs, write_table
+from hipdyn.threads import THREADS_ENV, available_cpus
 
 #: how long to try reaching a --scheduler before giving up [s]
 SCHEDULER_TIMEOUT_S = 10
@@ -251,7 +252,8 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
     """A Dask client: on the cluster at ``scheduler``, or on a new local cluster.
 
     The local cluster has ``workers`` single-threaded worker processes
-    (default: the number of CPUs); the scheduler, the workers and the
+    (default: the number of CPUs), each allowed its share of the CPUs for the force
+    tables' threads (``HIPDYN_THREADS``, unless set already); the scheduler, the workers and the
     scheduler's HTTP endpoint listen on 127.0.0.1 only (the HTTP endpoint on
     a free port, so concurrent sweeps do not collide), workers have no
     dashboard; the cluster is closed on exit.
@@ -277,13 +279,16 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
         else:
             n = workers or os.cpu_count() or 1
             start = time.perf_counter()
+            # each worker's table builds get their share of the cores, not all of them
+            # (n workers × all the cores' threads would only contend)
+            share = os.environ.get(THREADS_ENV) or str(max(1, available_cpus() // n))
             # saturation 1: a worker gets its next case only when it is free, so long cases
             # are never queued behind each other while another worker idles
             with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
                 cluster = stack.enter_context(LocalCluster(
                     n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                     dashboard_address="127.0.0.1:0", worker_dashboard_address=None,
-                    silence_logs=logging.CRITICAL))
+                    silence_logs=logging.CRITICAL, env={THREADS_ENV: share}))
             client = Client(cluster)
             log.info("local Dask cluster of %d workers on 127.0.0.1 up in %.1f s", n,
                      time.perf_counter() - start)

@@ -35,6 +35,7 @@ resultant does (tilted 3–13° off e/|e| on that cup).
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass
 
@@ -246,7 +247,7 @@ def reach_map(solver: SolvedWear, normal, rotation, grids, half_range: float = M
     return _ratio_minima(dirs, u, radial, branch, REACH_CELLS).reshape(cells, cells)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def _ratio_minima(dirs, u, radial, branch, side):
     """``min_u C(u)/(n·u)`` for each direction n of ``dirs`` over the (side × side) grid u,
     refined below the grid by a parabola through the smallest cell and its neighbours
@@ -380,48 +381,82 @@ def build_table(solver: SolvedWear, kin: CycleKinematics, rows: int = 50) -> Wor
     ``rows`` phases evenly spread over the loaded rows of the cycle.  Cost per
     row: one reach map (one evaluation of C on the :data:`REACH_CELLS`² grid, no
     solve), ``len(FIT_FRACTIONS)`` solves for the curve and 25 for λ (looser tolerance).
+
+    Each row starts from the solver's grid as it stands at the call, on its own copies
+    of the solvers, so the rows are independent of each other and of their order: they
+    run on :func:`hipdyn.threads.solve_threads` threads (the solves' compiled kernels
+    release the GIL) and give the same table on any number.  A row whose contact
+    reached its grid's border and grew it leaves the solver the widest grid of all.
     """
-    grids = (solver.cup.derived()["grid"], solver.head.derived()["grid"])
+    from concurrent.futures import ThreadPoolExecutor
+
+    from hipdyn.threads import solve_threads
+
     loaded = np.flatnonzero(kin.force_N > MIN_FORCE_N)
     pick = loaded[np.linspace(0, len(loaded) - 1, rows).round().astype(int)]
     peak = float(kin.force_N.max())
-    forces = np.array(FIT_FRACTIONS) * peak
-    ref = FIT_FRACTIONS.index(SCALE_FRACTION)
-    k = MAP_CELLS // 2
-    out = {key: [] for key in ("phase", "n", "tan", "ld", "lf", "s", "l")}
+    grids = (solver.cup.derived()["grid"], solver.head.derived()["grid"])
     # at most the cycle's tolerance (TABLE_TOLERANCE: the curve's slope reads these solves)
-    saved_tol, solver.tol = solver.tol, min(solver.tol, TABLE_TOLERANCE)
-    # λ's own solver (its warm starts are its own), on the curve's grid
-    scaler = SolvedWear(solver.case, solver.head, solver.cup, cells=solver.cells,
-                        peak_force_N=peak)
-    scaler.half_width, scaler.tol = solver.half_width, SCALE_TOLERANCE
-    for j in pick:
-        n = kin.normal[j] / np.linalg.norm(kin.normal[j])
-        rot = kin.rotation[j]
-        reach = reach_map(solver, n, rot, grids)
-        s = float(reach[k, k])
-        approach = []
-        solver._warm = None
-        for f in forces:
-            solver._reach = s
-            _, _, e = solver.solve(n, rot, float(f), grids)
-            approach.append(float(np.linalg.norm(e)) - s)
-        ld = _increasing_log_approach(np.asarray(approach), forces)
-        out["l"].append(_scale_map(scaler, n, rot, grids, reach, float(forces[ref]),
-                                   approach[ref]))
-        out["phase"].append(kin.time_s[j])
-        out["n"].append(n)
-        out["tan"].append(np.array(tangent_basis(n)))
-        out["ld"].append(ld)
-        out["lf"].append(np.log(forces))
-        out["s"].append(reach)
-    solver.tol = saved_tol
+    tol = min(solver.tol, TABLE_TOLERANCE)
+    args = (kin, grids, np.array(FIT_FRACTIONS) * peak, peak, tol)
+    workers = solve_threads(len(pick))
+    if workers == 1:
+        done = [_table_row(solver, j, *args) for j in pick]
+    else:
+        with ThreadPoolExecutor(workers, thread_name_prefix="hipdyn-table") as pool:
+            done = list(pool.map(lambda j: _table_row(solver, j, *args), pick))
+    for _, _, used in done:
+        solver.solves += used.solves
+        solver.solve_seconds += used.solve_seconds
+    widest = max(done, key=lambda d: d[2].half_width)[2]
+    if widest.half_width > solver.half_width:
+        solver.half_width = widest.half_width
+        solver._solver = None
+    out = {key: [d[1][key] for d in done] for key in done[0][1]}
     period = float(np.sum(kin.dt_s))
     phase = np.mod(np.array(out["phase"]), period)
-    order = np.argsort(phase)
+    order = np.argsort(phase, kind="stable")
     take = lambda key: np.asarray(out[key])[order]  # noqa: E731
     return WornContactTable(phase[order], take("n"), take("tan"), take("ld"), take("lf"),
                             take("s"), take("l"), MAP_HALF_RANGE, MAP_STRETCH, period)
+
+
+def _solver_copy(solver: SolvedWear, tol: float) -> SolvedWear:
+    """A fresh solver on ``solver``'s grid and tolerance, sharing its read-only state."""
+    twin = copy.copy(solver)
+    twin._solver, twin._warm, twin._reach = None, None, None
+    twin.solves, twin.solve_seconds, twin.tol = 0, 0.0, tol
+    return twin
+
+
+def _table_row(solver: SolvedWear, j: int, kin: CycleKinematics, grids, forces: np.ndarray,
+               peak: float, tol: float) -> tuple[int, dict, SolvedWear]:
+    """One table row at row ``j`` of ``kin``: (j, its arrays, the curve's solver copy)."""
+    curve = _solver_copy(solver, tol)
+    # λ's own solver (its warm starts are its own), on the curve's grid
+    scaler = _solver_copy(solver, SCALE_TOLERANCE)
+    ref = FIT_FRACTIONS.index(SCALE_FRACTION)
+    k = MAP_CELLS // 2
+    n = kin.normal[j] / np.linalg.norm(kin.normal[j])
+    rot = kin.rotation[j]
+    reach = reach_map(curve, n, rot, grids)
+    s = float(reach[k, k])
+    approach = []
+    for f in forces:
+        curve._reach = s
+        _, _, e = curve.solve(n, rot, float(f), grids)
+        approach.append(float(np.linalg.norm(e)) - s)
+    ld = _increasing_log_approach(np.asarray(approach), forces)
+    scaler.half_width = curve.half_width
+    scaler._solver = None
+    lam = _scale_map(scaler, n, rot, grids, reach, float(forces[ref]), approach[ref])
+    if scaler.half_width > curve.half_width:
+        curve.half_width = scaler.half_width
+    curve.solves += scaler.solves
+    curve.solve_seconds += scaler.solve_seconds
+    row = {"phase": kin.time_s[j], "n": n, "tan": np.array(tangent_basis(n)), "ld": ld,
+           "lf": np.log(forces), "s": reach, "l": lam}
+    return j, row, curve
 
 
 def table_arrays(table: WornContactTable) -> tuple[np.ndarray, np.ndarray]:
