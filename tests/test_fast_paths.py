@@ -166,3 +166,52 @@ def test_compiled_kernels_called_from_python_take_no_defaults():
                 if defaults:
                     found.append(f"{info.name}.{name}")
     assert found and set(found) <= compiled_only, found
+
+
+def _pocketed_cycle(iso_gait, monkeypatch, threads: str, chains: int) -> tuple:
+    """(cycle, solver): one solved cycle on a cup with a 6 µm pocket about the peak load."""
+    from hipdyn.params import Case
+    from hipdyn.wear import solve_chains
+    from hipdyn.wear.solved import CycleKinematics, SolvedWear
+    from hipdyn.wear.surface import surfaces_for
+
+    monkeypatch.setenv("HIPDYN_THREADS", threads)
+    monkeypatch.setattr(solve_chains, "CYCLE_CHAINS", chains)
+    case = Case().replace(friction={"law": "none"}, wear={"mesh_level": 5})
+    kin = CycleKinematics.quasistatic(iso_gait, 400, case.geometry.radial_clearance_m)
+    head, cup = surfaces_for(case)
+    p = kin.normal[int(np.argmax(kin.force_N))]
+    phi = np.arccos(np.clip(cup.directions @ p, -1.0, 1.0))
+    width = np.radians(30.0)
+    cup.add_depth(np.where(phi < width, 6e-6 * (1.0 - (phi / width) ** 2) ** 2, 0.0))
+    kin.centre_m = kin.normal * (case.geometry.radial_clearance_m + 6e-6)
+    solver = SolvedWear(case, head, cup, cells=32, solve_every=8)
+    return solver.cycle(kin), solver
+
+
+def test_a_cycles_solve_chains_give_one_answer_on_any_thread_count(iso_gait, monkeypatch):
+    """The chains are fixed: on one thread and on three (rows finishing out of order) the
+    cycle's wear is the same to the last bit, with the same solve count."""
+    one, s1 = _pocketed_cycle(iso_gait, monkeypatch, "1", 2)
+    three, s3 = _pocketed_cycle(iso_gait, monkeypatch, "3", 2)
+    for name in ("head_dh_m", "cup_dh_m", "head_slide_m", "cup_slide_m"):
+        np.testing.assert_array_equal(getattr(one, name), getattr(three, name), err_msg=name)
+    np.testing.assert_array_equal(one.series["approach_m"], three.series["approach_m"])
+    assert s1.solves == s3.solves > 0
+
+
+def test_a_chains_cold_start_changes_the_cycle_within_the_solver_tolerance(iso_gait,
+                                                                          monkeypatch):
+    """Two chains (the second's first solve cold) against one warm-started chain: the
+    worn volumes within 1e-5, the deepest nodes within 5e-5, the fields within 2e-4 (L1;
+    measured 2.5e-7, 4.7e-6 and 2.4e-5 on the cup); the solve count grows by at most the
+    cold start's extra grid growths."""
+    ref, s_ref = _pocketed_cycle(iso_gait, monkeypatch, "1", 1)
+    two, s_two = _pocketed_cycle(iso_gait, monkeypatch, "2", 2)
+    for name in ("head_dh_m", "cup_dh_m"):
+        a, b = getattr(two, name), getattr(ref, name)
+        assert not np.array_equal(a, b), name        # the second chain did start cold
+        assert a.sum() == pytest.approx(b.sum(), rel=1e-5, abs=0), name
+        assert a.max() == pytest.approx(b.max(), rel=5e-5, abs=0), name
+        assert np.abs(a - b).sum() < 2e-4 * np.abs(b).sum(), name
+    assert s_ref.solves <= s_two.solves <= s_ref.solves + 3

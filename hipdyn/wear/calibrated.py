@@ -35,7 +35,6 @@ resultant does (tilted 3–13° off e/|e| on that cup).
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass
 
@@ -54,6 +53,7 @@ from hipdyn.contact.gap import (
 from hipdyn.contact.table_law import CURVE, map_value, row_length, table_contact
 from hipdyn.layout import WornTable
 from hipdyn.wear.kinematics import MIN_FORCE_N, CycleKinematics
+from hipdyn.wear.solve_chains import adopt, solver_copy
 from hipdyn.wear.solved import SolvedWear
 
 __all__ = ["FIT_FRACTIONS", "MAP_CELLS", "MAP_HALF_RANGE", "WornContactTable", "build_table",
@@ -405,13 +405,7 @@ def build_table(solver: SolvedWear, kin: CycleKinematics, rows: int = 50) -> Wor
     else:
         with ThreadPoolExecutor(workers, thread_name_prefix="hipdyn-table") as pool:
             done = list(pool.map(lambda j: _table_row(solver, j, *args), pick))
-    for _, _, used in done:
-        solver.solves += used.solves
-        solver.solve_seconds += used.solve_seconds
-    widest = max(done, key=lambda d: d[2].half_width)[2]
-    if widest.half_width > solver.half_width:
-        solver.half_width = widest.half_width
-        solver._solver = None
+    adopt(solver, [used for _, _, used in done])
     out = {key: [d[1][key] for d in done] for key in done[0][1]}
     period = float(np.sum(kin.dt_s))
     phase = np.mod(np.array(out["phase"]), period)
@@ -421,20 +415,12 @@ def build_table(solver: SolvedWear, kin: CycleKinematics, rows: int = 50) -> Wor
                             take("s"), take("l"), MAP_HALF_RANGE, MAP_STRETCH, period)
 
 
-def _solver_copy(solver: SolvedWear, tol: float) -> SolvedWear:
-    """A fresh solver on ``solver``'s grid and tolerance, sharing its read-only state."""
-    twin = copy.copy(solver)
-    twin._solver, twin._warm, twin._reach = None, None, None
-    twin.solves, twin.solve_seconds, twin.tol = 0, 0.0, tol
-    return twin
-
-
 def _table_row(solver: SolvedWear, j: int, kin: CycleKinematics, grids, forces: np.ndarray,
                peak: float, tol: float) -> tuple[int, dict, SolvedWear]:
     """One table row at row ``j`` of ``kin``: (j, its arrays, the curve's solver copy)."""
-    curve = _solver_copy(solver, tol)
+    curve = solver_copy(solver, tol)
     # λ's own solver (its warm starts are its own), on the curve's grid
-    scaler = _solver_copy(solver, SCALE_TOLERANCE)
+    scaler = solver_copy(solver, SCALE_TOLERANCE)
     ref = FIT_FRACTIONS.index(SCALE_FRACTION)
     k = MAP_CELLS // 2
     n = kin.normal[j] / np.linalg.norm(kin.normal[j])

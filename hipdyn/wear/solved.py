@@ -34,12 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from hipdyn.contact.gap import (
-    ContactGrid,
-    closing_rates,
-    gap_minimum,
-    gap_on_grid,
-)
+from hipdyn.contact.gap import ContactGrid, closing_rates, gap_minimum, gap_on_grid
 from hipdyn.contact.halfspace import FoundationSolver, HalfSpaceSolver
 from hipdyn.contact.rim import ON_EDGE, CupRim, rim_contact, round_off
 from hipdyn.contact.rim_nodes import band_nodes
@@ -54,6 +49,7 @@ from hipdyn.wear.kinematics import (  # noqa: F401  (re-exported: callers read t
     write_solved_contact,
 )
 from hipdyn.wear.laws import WEAR_LAWS, Transition, cross_shear_ratio
+from hipdyn.wear.solve_chains import solve_rows
 from hipdyn.wear.stability import node_spacing_m
 from hipdyn.wear.stripe_band import cycle_moments, rim_cross_shear
 from hipdyn.wear.surface import WornSurface
@@ -403,7 +399,6 @@ class SolvedWear:
         rim_loaded = 0
         rim_rows: list[tuple[RimSolution, int]] = []
         rim_peak = np.zeros(m)
-        loaded = 0
         its = []
         i_peak = int(np.argmax(kin.force_N))
         e_peak = np.zeros(3)
@@ -438,11 +433,15 @@ class SolvedWear:
             rows.clear()
             return cup_nodes
 
+        # the sphere rows' solves first, in chains on threads (hipdyn.wear.solve_chains)
+        edge = [kin.force_N[j] > MIN_FORCE_N and self.on_edge(kin.centre_m[j]) for j in range(m)]
+        sphere = [j for j in range(m) if kin.force_N[j] > MIN_FORCE_N and not edge[j]]
+        fields = solve_rows(self, kin, sphere[::self.solve_every], grids)
         for j in range(m):
             f = float(kin.force_N[j])
             if f <= MIN_FORCE_N:
                 continue
-            if self.on_edge(kin.centre_m[j]):
+            if edge[j]:
                 # on the rim edge: the band solver, its pressure onto both surfaces' nodes
                 # (the sphere rows before it first, in row order)
                 cup_nodes = flush(pending, solved, cup_nodes)
@@ -490,10 +489,10 @@ class SolvedWear:
                 if j == i_peak:
                     e_peak = np.array(rim.touching_centre_m, dtype=float)
                 continue
-            if solved is None or loaded % self.solve_every == 0:
+            if j in fields:
                 cup_nodes = flush(pending, solved, cup_nodes)
                 cup_nodes = -1                   # the cup's node map of the new field
-                grid, sol, e = self.solve(kin.normal[j], kin.rotation[j], f, grids)
+                grid, sol, e = fields[j]
                 # nodes beyond the loaded cells (plus the interpolation's reach) read p = 0
                 x = grid.centres_m()
                 loaded_r = np.hypot(x[:, None], x[None, :])[sol.pressure_Pa > 0]
@@ -506,7 +505,6 @@ class SolvedWear:
                     self._track(kin, j, grid, sol)
                 approach[j] = sol.approach_m
                 radius[j] = math.sqrt(sol.contact_area_m2 / math.pi)
-            loaded += 1
             if j == i_peak:
                 e_peak = np.array(solved[2], dtype=float)
             pending.append(j)
