@@ -215,3 +215,42 @@ def test_a_chains_cold_start_changes_the_cycle_within_the_solver_tolerance(iso_g
         assert a.max() == pytest.approx(b.max(), rel=5e-5, abs=0), name
         assert np.abs(a - b).sum() < 2e-4 * np.abs(b).sum(), name
     assert s_ref.solves <= s_two.solves <= s_ref.solves + 3
+
+
+class _FailingSolver:
+    """Stands in for SolvedWear: solves row j as (j, None, None), raises at ``bad``."""
+
+    def __init__(self, bad: int):
+        self.bad, self.half_width, self.solves, self.solve_seconds = bad, 1.0, 0, 0.0
+        self._solver = self._warm = self._reach = None
+
+    def solve(self, normal, rotation, force_N, grids):
+        if int(force_N) == self.bad:
+            raise FloatingPointError(f"row {self.bad}")
+        self.solves += 1
+        return int(force_N), None, None
+
+
+@pytest.mark.parametrize("threads", ["1", "2"])
+def test_a_failing_chain_hands_its_error_to_the_rows_reader(monkeypatch, threads):
+    """A solve that raises in a chain: the rows it solved before are read, the failing
+    row raises the chain's own error on the calling thread (no thread is left waiting),
+    and so does closing; the other chain's rows are all there."""
+    from types import SimpleNamespace
+
+    from hipdyn.wear.solve_chains import RowFields
+
+    monkeypatch.setenv("HIPDYN_THREADS", threads)
+    rows = list(range(10))
+    kin = SimpleNamespace(normal=np.zeros((10, 3)), rotation=np.zeros((10, 3, 3)),
+                          force_N=np.arange(10.0))
+    fields = RowFields(_FailingSolver(bad=2), kin, rows, None)
+    assert 2 in fields and 11 not in fields
+    assert fields[1][0] == 1
+    with pytest.raises(FloatingPointError, match="row 2"):
+        fields[2]
+    with pytest.raises(FloatingPointError, match="row 2"):
+        fields[3]                      # after the failure, the chain solved nothing more
+    assert [fields[j][0] for j in range(5, 10)] == [5, 6, 7, 8, 9]
+    with pytest.raises(FloatingPointError, match="row 2"):
+        fields.close()

@@ -152,7 +152,7 @@ def add_power(acc, areas, idx, val, cosn, m, force, dt, exponent):
 
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_unit, dx, half,
                 e, cos_min, r_cup, r_head, reuse_cup_map, cup, cup_acc, cup_band, head,
                 head_acc, head_band, cup_map, cup_count, work, peak, creep, creep_n,

@@ -9,12 +9,14 @@ its own copy of the solver, its first solve cold, and the chains run on
 :func:`hipdyn.threads.solve_threads` threads (the solves' compiled kernels release
 the GIL).  The cut is fixed, so a cycle gives the same fields on any number of
 threads, and a resumed run repeats an uninterrupted one.  The wear itself (the nodes
-reading the fields, in row order) stays on the calling thread.
+reading the fields, in row order) stays on the calling thread, which reads each field as
+soon as its chain has solved it (:class:`RowFields`): the deposits run beside the solves.
 """
 
 from __future__ import annotations
 
 import copy
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -52,38 +54,79 @@ def adopt(solver, used: list) -> None:
         solver._solver = None
 
 
-def solve_rows(solver, kin, rows: list[int], grids) -> dict[int, tuple]:
-    """{row: (grid, solution, head centre)} of :meth:`SolvedWear.solve` at each of ``rows``.
+class RowFields:
+    """The solved fields of a cycle's solve rows, handed over as their chains produce them.
 
-    The first chain continues from ``solver``'s own state and leaves it where its last
-    solve was; every other chain runs on a :func:`solver_copy` of it.
+    ``j in fields`` says whether row j is a solve row; ``fields[j]`` waits until its
+    chain has solved it (the wear of the rows before it runs meanwhile on the calling
+    thread), and raises what the chain raised if it failed before row j.  Close it (or
+    use it as a context manager) to wait for the chains and leave ``solver`` in their
+    final state.
     """
-    cuts = np.array_split(np.asarray(rows, dtype=np.int64), CYCLE_CHAINS)
-    chains = [[int(j) for j in c] for c in cuts if len(c)]
-    if not chains:
-        return {}
-    solvers = [solver] + [solver_copy(solver) for _ in chains[1:]]
-    start_width = solver.half_width
-    for twin in solvers[1:]:
-        twin.half_width = start_width
 
-    def run(chain: list[int], twin) -> dict[int, tuple]:
-        return {j: twin.solve(kin.normal[j], kin.rotation[j], float(kin.force_N[j]), grids)
-                for j in chain}
+    def __init__(self, solver, kin, rows: list[int], grids):
+        cuts = np.array_split(np.asarray(rows, dtype=np.int64), CYCLE_CHAINS)
+        self._chains = [[int(j) for j in c] for c in cuts if len(c)]
+        self._rows = set(int(j) for j in rows)
+        self._done: dict[int, tuple] = {}
+        self._ready = {j: threading.Event() for j in self._rows}
+        self._errors: list[BaseException] = []
+        self._solver = solver
+        self._solvers = [solver] + [solver_copy(solver) for _ in self._chains[1:]]
+        for twin in self._solvers[1:]:
+            twin.half_width = solver.half_width
+        self._kin, self._grids = kin, grids
+        workers = solve_threads(len(self._chains))
+        self._pool = None
+        if workers == 1 or len(self._chains) <= 1:
+            for chain, twin in zip(self._chains, self._solvers, strict=False):
+                self._run(chain, twin)
+        else:
+            self._pool = ThreadPoolExecutor(workers, thread_name_prefix="hipdyn-cycle")
+            self._futures = [self._pool.submit(self._run, c, t)
+                             for c, t in zip(self._chains, self._solvers, strict=True)]
 
-    workers = solve_threads(len(chains))
-    if workers == 1:
-        parts = [run(c, s) for c, s in zip(chains, solvers, strict=True)]
-    else:
-        with ThreadPoolExecutor(workers, thread_name_prefix="hipdyn-cycle") as pool:
-            parts = list(pool.map(run, chains, solvers))
-    # the first chain's solver is the caller's own; the others lend it their counts and grid
-    last = solvers[-1]
-    adopt(solver, solvers[1:])
-    if len(solvers) > 1 and solver.half_width == last.half_width:
-        # the next cycle (or row) warm-starts where the cycle's last solve ended
-        solver._solver, solver._warm, solver._reach = last._solver, last._warm, last._reach
-    out: dict[int, tuple] = {}
-    for part in parts:
-        out.update(part)
-    return out
+    def _run(self, chain: list[int], twin) -> None:
+        kin = self._kin
+        try:
+            for j in chain:
+                self._done[j] = twin.solve(kin.normal[j], kin.rotation[j], float(kin.force_N[j]),
+                                           self._grids)
+                self._ready[j].set()
+        except BaseException as exc:   # handed to the row's reader, on the calling thread
+            self._errors.append(exc)
+        finally:
+            for j in chain:            # nobody waits for a row its failed chain never solves
+                self._ready[j].set()
+
+    def __contains__(self, j: int) -> bool:
+        return j in self._rows
+
+    def __getitem__(self, j: int) -> tuple:
+        self._ready[j].wait()
+        if j not in self._done:
+            raise self._errors[0]
+        return self._done[j]
+
+    def close(self) -> None:
+        """Wait for the chains; the solver takes their counts, widest grid and last state."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True)
+            self._pool = None
+        if self._errors:
+            raise self._errors[0]
+        solver, last = self._solver, self._solvers[-1]
+        adopt(solver, self._solvers[1:])
+        if len(self._solvers) > 1 and solver.half_width == last.half_width:
+            # the next cycle (or row) warm-starts where the cycle's last solve ended
+            solver._solver, solver._warm, solver._reach = last._solver, last._warm, last._reach
+
+    def __enter__(self) -> RowFields:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if exc[0] is None:
+            self.close()
+        elif self._pool is not None:      # an error on the calling thread: stop the chains
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None

@@ -49,7 +49,7 @@ from hipdyn.wear.kinematics import (  # noqa: F401  (re-exported: callers read t
     write_solved_contact,
 )
 from hipdyn.wear.laws import WEAR_LAWS, Transition, cross_shear_ratio
-from hipdyn.wear.solve_chains import solve_rows
+from hipdyn.wear.solve_chains import RowFields
 from hipdyn.wear.stability import node_spacing_m
 from hipdyn.wear.stripe_band import cycle_moments, rim_cross_shear
 from hipdyn.wear.surface import WornSurface
@@ -433,10 +433,10 @@ class SolvedWear:
             rows.clear()
             return cup_nodes
 
-        # the sphere rows' solves first, in chains on threads (hipdyn.wear.solve_chains)
+        # the sphere rows' fields, solved in chains on threads as the rows below read them
         edge = [kin.force_N[j] > MIN_FORCE_N and self.on_edge(kin.centre_m[j]) for j in range(m)]
         sphere = [j for j in range(m) if kin.force_N[j] > MIN_FORCE_N and not edge[j]]
-        fields = solve_rows(self, kin, sphere[::self.solve_every], grids)
+        fields = RowFields(self, kin, sphere[::self.solve_every], grids)
         for j in range(m):
             f = float(kin.force_N[j])
             if f <= MIN_FORCE_N:
@@ -509,6 +509,7 @@ class SolvedWear:
                 e_peak = np.array(solved[2], dtype=float)
             pending.append(j)
         flush(pending, solved, cup_nodes)
+        fields.close()
         # each surface's law turns work, sliding and cross-shear into depth
         cs_head, cs_cup = cross_shear_ratio(tn_head), cross_shear_ratio(tn_cup)
         # surface damage: a node that has worn severely keeps wearing severely under the
