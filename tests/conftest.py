@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from hipdyn.gait import iso14242_1
 from hipdyn.params import Case
+
+# pytest-xdist's workers already keep every core busy: a run's force tables and solve
+# chains on threads beside them only contend (the suite took 21 % more CPU).  The tests
+# of the threaded paths set HIPDYN_THREADS themselves.
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ.setdefault("HIPDYN_THREADS", "1")
 
 
 @pytest.fixture(scope="session")

@@ -95,3 +95,24 @@ def test_resume_before_the_cut_last_update(tmp_path, iso_gait, monkeypatch):
     assert resumed["mc_predicted"] == pytest.approx(0.025, rel=1e-12, abs=0)
     for key in ("volumetric_wear_total_mm3", "linear_wear_cup_um"):
         assert resumed[key] == pytest.approx(whole[key], rel=1e-12, abs=0), key
+
+
+@pytest.mark.slow
+def test_a_run_on_two_threads_is_the_run_on_one(tmp_path, iso_gait, monkeypatch):
+    """The force tables' rows and the cycle's solve chains on threads: a dynamic run with
+    friction (two updates, a re-run of the dynamics on a worn-gap table) gives the same
+    summary and wear fields on two threads as on one, to the last bit."""
+    case = Case().replace(wear={"mesh_level": 4, "update_interval_Mc": 0.5, "horizon_Mc": 1.0},
+                          run={"cycles": 2})
+    got = {}
+    for threads in ("1", "2"):
+        monkeypatch.setenv("HIPDYN_THREADS", threads)
+        summary = run_case(case, iso_gait, tmp_path / threads)
+        got[threads] = (summary, load_results(tmp_path / threads))
+    (s1, r1), (s2, r2) = got["1"], got["2"]
+    assert _history(tmp_path / "1")["dynamics_rerun"].astype(bool).sum() >= 1  # on a table
+    for key, value in s1.items():
+        if not key.endswith("_s"):               # not the wall times
+            assert s2[key] == value, key
+    for side in ("head", "cup"):
+        np.testing.assert_array_equal(r1.wear[side].depth_m, r2.wear[side].depth_m)
