@@ -27,6 +27,7 @@ Elastic foundation (:class:`FoundationSolver`)
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 
 import numba
@@ -91,6 +92,7 @@ def love_kernel(n: int, dx: float, dy: float | None = None, m: int | None = None
 #: at most this many kernel transforms are kept (one per grid the runs have used)
 KERNEL_CACHE_SIZE = 64
 _KERNELS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+_KERNELS_LOCK = threading.Lock()
 
 #: a step whose contact-set changes touch at most ``count × n × m`` ≤ this many
 #: kernel entries updates the displacement directly instead of by FFT: on the 48 × 48
@@ -114,9 +116,12 @@ def kernel_transforms(n: int, dx_m: float, estar_Pa: float, dy_m: float, m: int
         kf = np.fft.rfft2(kernel)
         kernel.flags.writeable = False
         kf.flags.writeable = False
-        if len(_KERNELS) >= KERNEL_CACHE_SIZE:
-            _KERNELS.pop(next(iter(_KERNELS)))
-        hit = _KERNELS[key] = (kernel, kf)
+        # the table's and the cycle's solver threads share the cache: two evicting at once
+        # would pop the same oldest key twice
+        with _KERNELS_LOCK:
+            while len(_KERNELS) >= KERNEL_CACHE_SIZE:
+                _KERNELS.pop(next(iter(_KERNELS)))
+            hit = _KERNELS.setdefault(key, (kernel, kf))
     return hit
 
 

@@ -57,11 +57,14 @@ def adopt(solver, used: list) -> None:
 class RowFields:
     """The solved fields of a cycle's solve rows, handed over as their chains produce them.
 
+    Every chain runs on a :func:`solver_copy` of ``solver`` (the first from its warm start);
+    the solver itself is left to the calling thread until :meth:`close` hands it the
+    chains' counts, their widest grid and the last chain's state.
+
     ``j in fields`` says whether row j is a solve row; ``fields[j]`` waits until its
     chain has solved it (the wear of the rows before it runs meanwhile on the calling
-    thread), and raises what the chain raised if it failed before row j.  Close it (or
-    use it as a context manager) to wait for the chains and leave ``solver`` in their
-    final state.
+    thread), and raises what the chain raised if it failed before row j.  :meth:`close`
+    waits for the chains and leaves ``solver`` in their final state.
     """
 
     def __init__(self, solver, kin, rows: list[int], grids):
@@ -72,9 +75,12 @@ class RowFields:
         self._ready = {j: threading.Event() for j in self._rows}
         self._errors: list[BaseException] = []
         self._solver = solver
-        self._solvers = [solver] + [solver_copy(solver) for _ in self._chains[1:]]
-        for twin in self._solvers[1:]:
-            twin.half_width = solver.half_width
+        # every chain on a copy, the first continuing from the solver's own warm start: the
+        # calling thread keeps the solver itself (its rim solves and counters) meanwhile
+        self._solvers = [solver_copy(solver) for _ in self._chains]
+        if self._solvers:
+            first = self._solvers[0]
+            first._solver, first._warm, first._reach = solver._solver, solver._warm, solver._reach
         self._kin, self._grids = kin, grids
         workers = solve_threads(len(self._chains))
         self._pool = None
@@ -115,18 +121,10 @@ class RowFields:
             self._pool = None
         if self._errors:
             raise self._errors[0]
+        if not self._solvers:
+            return
         solver, last = self._solver, self._solvers[-1]
-        adopt(solver, self._solvers[1:])
-        if len(self._solvers) > 1 and solver.half_width == last.half_width:
+        adopt(solver, self._solvers)
+        if solver.half_width == last.half_width:
             # the next cycle (or row) warm-starts where the cycle's last solve ended
             solver._solver, solver._warm, solver._reach = last._solver, last._warm, last._reach
-
-    def __enter__(self) -> RowFields:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        if exc[0] is None:
-            self.close()
-        elif self._pool is not None:      # an error on the calling thread: stop the chains
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
