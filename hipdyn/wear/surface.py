@@ -29,6 +29,9 @@ LOOKUP_RESOLUTION_DEG = 0.5
 #: least grid cells added on each side of a queried lookup window (else half its size),
 #: so that a spreading worn region re-queries the nearest nodes rarely
 LOOKUP_WINDOW_MARGIN = 12
+#: the lookup's nearest-node search looks this many node spacings out (a point with its
+#: nearest node beyond 2 reads no wear; one with fewer than 3 nodes inside is searched again)
+LOOKUP_SEARCH_SPACINGS = 4.0
 
 
 @dataclass
@@ -305,12 +308,23 @@ class WornSurface:
                            axis=-1)
             if "kdtree" not in self._cells:
                 self._cells["kdtree"] = cKDTree(self.directions)
-            # inverse-distance weights of the 3 nearest nodes: smooth and local
-            dist, idx = self._cells["kdtree"].query(pts.reshape(-1, 3), k=3)
+            tree, flat = self._cells["kdtree"], pts.reshape(-1, 3)
+            # inverse-distance weights of the 3 nearest nodes: smooth and local.  The search
+            # is bounded: an unbounded one from a point far from every node (beyond a cup's
+            # rim, half of a polyethylene cup's window) searches most of the tree, 2.2 s of
+            # a 1-Mc mop-uhmwpe run's 37.  A point whose 3 nearest lie within the bound gets
+            # the unbounded answer; one near a node but without 3 within it is asked again
+            dist, idx = tree.query(flat, k=3,
+                                   distance_upper_bound=LOOKUP_SEARCH_SPACINGS * spacing)
+            # beyond a cup's rim the nearest node is far away: no wear there (those points
+            # read node 0 with unit weights, and are zeroed after the sum)
+            far = ~(dist[:, 0] <= 2.0 * spacing)
+            again = ~far & ~np.isfinite(dist[:, 2])
+            if again.any():
+                dist[again], idx[again] = tree.query(flat[again], k=3)
+            dist[far], idx[far] = 1.0, 0
             w = 1.0 / np.maximum(dist, 1e-9) ** 2
             w_sum = np.sum(w, axis=1)
-            # beyond a cup's rim the nearest node is far away: no wear there
-            far = dist[:, 0] > 2.0 * spacing
             shape = la.shape
             c = (a0, a1, b0, b1, idx.reshape(*shape, 3), w.reshape(*shape, 3),
                  w_sum.reshape(shape), far.reshape(shape))
