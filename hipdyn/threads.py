@@ -1,10 +1,11 @@
 """How many threads hipdyn's compiled solves may run on at once.
 
-The worn-gap force table's rows are independent solves whose compiled kernels release
+The worn-gap force table's rows and a cycle's solve chains
+(:mod:`hipdyn.wear.solve_chains`) are independent solves whose compiled kernels release
 the GIL, so they run side by side on threads.  The count is the CPUs this process may
 use (its affinity mask), at most :data:`MAX_THREADS`, or the environment variable
-``HIPDYN_THREADS`` when it is set (``1``: everything on the calling thread, as a
-sweep's single-threaded worker processes set it).
+``HIPDYN_THREADS`` when it is set (``1``: everything on the calling thread; a sweep's
+local Dask workers get their share of the CPUs, the test suite's workers 1).
 """
 
 from __future__ import annotations

@@ -434,12 +434,8 @@ def _table_row(solver: SolvedWear, j: int, kin: CycleKinematics, grids, forces: 
         approach.append(float(np.linalg.norm(e)) - s)
     ld = _increasing_log_approach(np.asarray(approach), forces)
     scaler.half_width = curve.half_width
-    scaler._solver = None
     lam = _scale_map(scaler, n, rot, grids, reach, float(forces[ref]), approach[ref])
-    if scaler.half_width > curve.half_width:
-        curve.half_width = scaler.half_width
-    curve.solves += scaler.solves
-    curve.solve_seconds += scaler.solve_seconds
+    adopt(curve, [scaler])
     row = {"phase": kin.time_s[j], "n": n, "tan": np.array(tangent_basis(n)), "ld": ld,
            "lf": np.log(forces), "s": reach, "l": lam}
     return j, row, curve

@@ -89,8 +89,8 @@ class RowFields:
                 self._run(chain, twin)
         else:
             self._pool = ThreadPoolExecutor(workers, thread_name_prefix="hipdyn-cycle")
-            self._futures = [self._pool.submit(self._run, c, t)
-                             for c, t in zip(self._chains, self._solvers, strict=True)]
+            for chain, twin in zip(self._chains, self._solvers, strict=True):
+                self._pool.submit(self._run, chain, twin)   # _run hands over its errors
 
     def _run(self, chain: list[int], twin) -> None:
         kin = self._kin
