@@ -86,7 +86,7 @@ def main() -> int:
               f"{s['mean_iterations']:.2f} iterations, half-width "
               f"{solver.half_width * 1e3:.3f} mm")
     for _ in range(opts.repeat):
-        table, cpu, wall = timed(lambda: build_table(solver, kin, rows=25, gradient=False))
+        table, cpu, wall = timed(lambda: build_table(solver, kin, rows=25))
         print(f"table: {cpu:.3f} s CPU {wall:.3f} s wall")
     if opts.check:
         ref = fresh()
@@ -99,7 +99,7 @@ def main() -> int:
             volume = (a @ surf.areas_m2) / (b @ surf.areas_m2) - 1
             print(f"  {surf.name}: largest depth {a.max() / b.max() - 1:+.2e}, "
                   f"L1 {np.abs(a - b).sum() / np.abs(b).sum():.2e}, volume {volume:+.2e}")
-        tr = build_table(ref, kin, rows=25, gradient=False)
+        tr = build_table(ref, kin, rows=25)
         diff = np.abs(tr.log_approach - table.log_approach).max()
         print(f"  table: largest |Δ log δ| {diff:.2e}")
     return 0

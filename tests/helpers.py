@@ -19,8 +19,9 @@ from pathlib import Path
 import numba
 import numpy as np
 
-from hipdyn.contact.gap import _cup_radius, rim_array
+from hipdyn.contact.gap import rim_array
 from hipdyn.contact.lookup import depth_lookup
+from hipdyn.contact.rim import profile_radius
 from hipdyn.contact.rim_nodes import profile_coordinates
 from hipdyn.contact.rim_solver import RimSolution
 
@@ -119,7 +120,8 @@ def _gap_at_head_nodes(dirs, depth, e, r, grid_cup, r_cup, r_head, worn, rim):
         rad = r_head - depth[i]
         qx, qy, qz = e[0] + rad * vx, e[1] + rad * vy, e[2] + rad * vz
         q = math.sqrt(qx * qx + qy * qy + qz * qz)
-        rho = _cup_radius(qx / q, qy / q, qz / q, r_cup, rim)
+        rho = profile_radius(qx / q, qy / q, qz / q, rim[0], rim[1], rim[2], r_cup, rim[3],
+                             rim[4], rim[5])
         if worn:
             rho += depth_lookup(grid_cup, qx / q, qy / q, qz / q)
         out[i] = rho - q

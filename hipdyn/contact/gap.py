@@ -75,36 +75,31 @@ def rim_array(rim) -> np.ndarray:
                      math.sin(rim.half_angle_rad), rim.edge_radius_m], dtype=float)
 
 
-@numba.njit(cache=True)
-def _cup_radius(ux, uy, uz, r_cup, rim):
-    return profile_radius(ux, uy, uz, rim[0], rim[1], rim[2], r_cup, rim[3], rim[4], rim[5])
-
-
-@numba.njit(cache=True)
-def _gap_at(ux, uy, uz, e, r, grid_cup, grid_head, r_cup, r_head, worn, rim):
-    """Exact gap [m] at the cup direction u (pelvis frame); the cup's unworn radius along u
-    is its profile's (sphere, then the rim edge beyond θ_b)."""
-    rho = _cup_radius(ux, uy, uz, r_cup, rim)
-    if worn:
-        rho += depth_lookup(grid_cup, ux, uy, uz)
-    px, py, pz = rho * ux - e[0], rho * uy - e[1], rho * uz - e[2]
-    d = math.sqrt(px * px + py * py + pz * pz)
-    g = d - r_head
-    if worn:
-        vx, vy, vz = px / d, py / d, pz / d
-        hx = r[0, 0] * vx + r[1, 0] * vy + r[2, 0] * vz
-        hy = r[0, 1] * vx + r[1, 1] * vy + r[2, 1] * vz
-        hz = r[0, 2] * vx + r[1, 2] * vy + r[2, 2] * vz
-        g += depth_lookup(grid_head, hx, hy, hz)
-    return g
-
-
 @numba.njit(cache=True, nogil=True)
 def _gap_at_directions(dirs, e, r, grid_cup, grid_head, r_cup, r_head, worn, rim):
+    """Exact gap [m] at each cup direction u of ``dirs`` (pelvis frame); the cup's unworn
+    radius along u is its profile's (sphere, then the rim edge beyond θ_b).
+
+    One loop, written out: as a call per cell to a compiled helper (arrays passed
+    cell by cell, not inlined across the cached functions) it took 1.5x as long.
+    """
     out = np.empty(dirs.shape[0])
+    ax, ay, az, cos_b, sin_b, r_edge = rim[0], rim[1], rim[2], rim[3], rim[4], rim[5]
     for i in range(dirs.shape[0]):
-        out[i] = _gap_at(dirs[i, 0], dirs[i, 1], dirs[i, 2], e, r, grid_cup, grid_head,
-                         r_cup, r_head, worn, rim)
+        ux, uy, uz = dirs[i, 0], dirs[i, 1], dirs[i, 2]
+        rho = profile_radius(ux, uy, uz, ax, ay, az, r_cup, cos_b, sin_b, r_edge)
+        if worn:
+            rho += depth_lookup(grid_cup, ux, uy, uz)
+        px, py, pz = rho * ux - e[0], rho * uy - e[1], rho * uz - e[2]
+        d = math.sqrt(px * px + py * py + pz * pz)
+        g = d - r_head
+        if worn:
+            vx, vy, vz = px / d, py / d, pz / d
+            hx = r[0, 0] * vx + r[1, 0] * vy + r[2, 0] * vz
+            hy = r[0, 1] * vx + r[1, 1] * vy + r[2, 1] * vz
+            hz = r[0, 2] * vx + r[1, 2] * vy + r[2, 2] * vz
+            g += depth_lookup(grid_head, hx, hy, hz)
+        out[i] = g
     return out
 
 
