@@ -8,7 +8,8 @@ and ``wear_head.npz``; default unworn).  Then, each timed on the CPU clock
 
 * ``SolvedWear.cycle`` at the run's settings (48 cells, every 8th loaded row),
   its solves and iterations;
-* ``build_table`` as the runner builds it (25 rows, no gradient);
+* ``build_table`` as the runner builds it (25 rows);
+* the FFT convolutions of each (a count the machine's load does not move);
 * with ``--check``: the same cycle and table solved to a tolerance of 1e-7,
   and the relative difference of the depth fields (largest depth, L1, volume)
   and of the table's log-approach values.
@@ -24,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hipdyn.contact.halfspace import HalfSpaceSolver
 from hipdyn.gait import iso14242_1
 from hipdyn.params import Case
 from hipdyn.simulate import Simulation
@@ -53,10 +55,28 @@ def worn_surfaces(case, worn: str | None):
     return head, cup
 
 
+#: every half-space solver made so far (the copies the chains and table rows run on too)
+SOLVERS: list = []
+_init = HalfSpaceSolver.__init__
+
+
+def _registered(self, *args, **kwargs):
+    _init(self, *args, **kwargs)
+    SOLVERS.append(self)
+
+
+HalfSpaceSolver.__init__ = _registered
+
+
+def convolutions() -> int:
+    """FFT convolutions of all half-space solves so far (the deterministic cost measure)."""
+    return sum(s.convolutions for s in SOLVERS)
+
+
 def timed(fn):
-    c0, w0 = time.process_time(), time.perf_counter()
+    c0, w0, k0 = time.process_time(), time.perf_counter(), convolutions()
     out = fn()
-    return out, time.process_time() - c0, time.perf_counter() - w0
+    return out, time.process_time() - c0, time.perf_counter() - w0, convolutions() - k0
 
 
 def main() -> int:
@@ -80,19 +100,19 @@ def main() -> int:
     solver.cycle(kin)                       # the grid grows to the contact, kernels load
     for _ in range(opts.repeat):
         solver._warm = solver._reach = None
-        cw, cpu, wall = timed(lambda: solver.cycle(kin))
+        cw, cpu, wall, conv = timed(lambda: solver.cycle(kin))
         s = cw.stats
         print(f"cycle: {cpu:.3f} s CPU {wall:.3f} s wall, {s['solves']} solves, "
-              f"{s['mean_iterations']:.2f} iterations, half-width "
+              f"{s['mean_iterations']:.2f} iterations, {conv} FFT convolutions, half-width "
               f"{solver.half_width * 1e3:.3f} mm")
     for _ in range(opts.repeat):
-        table, cpu, wall = timed(lambda: build_table(solver, kin, rows=25))
-        print(f"table: {cpu:.3f} s CPU {wall:.3f} s wall")
+        table, cpu, wall, conv = timed(lambda: build_table(solver, kin, rows=25))
+        print(f"table: {cpu:.3f} s CPU {wall:.3f} s wall, {conv} FFT convolutions")
     if opts.check:
         ref = fresh()
         ref.half_width = solver.half_width
         ref.tol = 1e-7
-        cr, cpu, _ = timed(lambda: ref.cycle(kin))
+        cr, cpu, _, _ = timed(lambda: ref.cycle(kin))
         print(f"reference cycle (tolerance 1e-7): {cpu:.3f} s CPU")
         for surf in (cup, head):
             a, b = getattr(cw, f"{surf.name}_dh_m"), getattr(cr, f"{surf.name}_dh_m")

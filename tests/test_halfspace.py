@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hipdyn.contact.gap import ContactGrid, gap_on_grid
-from hipdyn.contact.halfspace import HalfSpaceSolver, foundation_pressure, love_kernel
+from hipdyn.contact.halfspace import HalfSpaceSolver, cold_start, foundation_pressure, love_kernel
 
 E, NU = 380e9, 0.26
 ESTAR = 1.0 / (2 * (1 - NU**2) / E)
@@ -138,3 +138,35 @@ def test_a_cold_solve_on_a_guessed_box_is_the_whole_grids(scale):
                                atol=1e-4 * whole.pressure_Pa.max())
     # the box was used: the iteration ran on part of the grid (a miss grew it)
     assert (solver.box_misses > 0) == (scale < 0.5)
+
+
+def test_a_cold_start_is_hertz_field_of_the_expected_approach():
+    """``cold_start`` on the paraboloid of the founding pair at Hertz's approach is
+    Hertz's ellipsoid p₀√(1 − r²/a²) (up to scale), and a λ-like solve (tolerance
+    5e-2) from it needs fewer FFT convolutions than one from the uniform start, with
+    its approach as close to the converged one."""
+    n, dx, f = 48, 0.25e-3, 3000.0
+    a = (3 * f * RSTAR / (4 * ESTAR)) ** (1 / 3)
+    delta = a * a / RSTAR
+    x = (np.arange(n) + 0.5) * dx - 0.5 * n * dx
+    r2 = x[:, None] ** 2 + x[None, :] ** 2
+    gap = r2 / (2.0 * RSTAR)
+    start = cold_start(gap, delta)
+    ellipsoid = np.sqrt(np.maximum(1.0 - r2 / a**2, 0.0))
+    np.testing.assert_allclose(start / start.max(), ellipsoid / ellipsoid.max(), rtol=0,
+                               atol=1e-12)
+    assert cold_start(gap + 1.0, delta) is None          # nothing below δ/2
+    # a conforming pocket off centre (a worn cup's), started from the approach expected
+    # within ±30 % (a λ node's against its reference direction's)
+    gap = ((x[:, None] - 1.2e-3) ** 2 + (x[None, :] + 0.8e-3) ** 2) / (16.0 * RSTAR)
+    gap += 2e-7 * np.cos(x[:, None] / 1e-3) ** 2
+    gap -= gap.min()
+    tight = HalfSpaceSolver(n, dx, ESTAR).solve(gap, f, tol=1e-8)
+    counts = {}
+    for factor in (None, 0.7, 1.0, 1.4):
+        solver = HalfSpaceSolver(n, dx, ESTAR)
+        guess = None if factor is None else factor * tight.approach_m
+        sol = solver.solve(gap, f, tol=5e-2, approach_guess_m=guess)
+        counts[factor] = solver.convolutions
+        assert sol.approach_m == pytest.approx(tight.approach_m, rel=3e-3, abs=0)
+    assert max(counts[k] for k in (0.7, 1.0, 1.4)) < counts[None]

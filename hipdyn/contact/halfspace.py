@@ -195,10 +195,11 @@ class HalfSpaceSolver:
           worn founding case the box is about half the grid (the contact a quarter):
           −18 % CPU on a cycle's solves, −15 % on a table's.
 
-        ``approach_guess_m``: the box of a cold solve (without ``warm``), from an
-        approach the caller expects (the table's λ solves: the calibration direction's
-        own at the same force); it depends on the arguments only, so a resumed run
-        repeats an uninterrupted one.  None: a cold solve runs on the whole grid.
+        ``approach_guess_m``: the box and the starting field of a cold solve (without
+        ``warm``), from an approach the caller expects (the table's λ solves: the
+        calibration direction's own at the same force; :func:`cold_start`); it depends
+        on the arguments only, so a resumed run repeats an uninterrupted one.  None: a
+        cold solve runs on the whole grid from a uniform pressure.
         """
         g0 = np.asarray(gap_m, dtype=float)
         area = self.cell_area
@@ -217,6 +218,8 @@ class HalfSpaceSolver:
         elif box and p is None and approach_guess_m is not None and approach_guess_m > 0.0:
             guess = approach_guess_m * BOX_APPROACH_FRACTION
         lo = (0, 0, self.n, self.m) if guess is None else _box(g0 <= guess, None, self.n, self.m)
+        if p is None and approach_guess_m is not None and approach_guess_m > 0.0:
+            p = cold_start(g0, approach_guess_m)
         it = 0
         while True:
             i0, j0, i1, j1 = lo
@@ -257,6 +260,29 @@ class HalfSpaceSolver:
         self.convolutions += int(counts[0])
         self.direct_updates += int(counts[1])
         return ContactSolution(p, approach, it, 0.0)
+
+
+#: a cold solve with an expected approach δ starts from Hertz's field of that approach,
+#: ``p ∝ √(δ/2 − g)`` where ``g < δ/2`` (:func:`cold_start`)
+COLD_START_EDGE_FRACTION = 0.5
+
+
+def cold_start(gap_m: np.ndarray, approach_m: float) -> np.ndarray | None:
+    """The starting field of a cold solve whose approach is expected near ``approach_m``.
+
+    Hertz's pressure of that approach on the rigid gap g: ``√(δ/2 − g)`` where
+    ``g < δ/2`` (for a sphere in a cup, ``g = r²/2R`` and ``δ = a²/R``, so the
+    contact's edge ``r = a`` lies at ``g = δ/2`` and the profile is
+    ``p₀ √(1 − r²/a²)``), any scale (the solve rescales it to the load).  Off the
+    sphere's shape (a worn pocket, another direction than the one δ was measured
+    along) it is still a field of about the right extent and shape, where the
+    uniform start on the smallest 10 % of the gap is not: on the cold λ solves of
+    the default run's tables it took 37 % fewer FFT convolutions, at the same
+    accuracy of the approach (benchmarks/bench_solved_pressure.py).  None when no
+    cell lies below δ/2.
+    """
+    start = np.sqrt(np.maximum(COLD_START_EDGE_FRACTION * approach_m - gap_m, 0.0))
+    return start if start.any() else None
 
 
 @numba.njit(cache=True, nogil=True)
