@@ -22,10 +22,14 @@ argument parser):
 then the CPU and wall of ``hipdyn --version`` and ``hipdyn run --help`` in
 fresh processes.  The tree is passed explicitly so that the untouched original
 and a working tree are measured the same way, one after the other, in one
-sitting (``--tree /tmp/base`` then ``--tree .``).  Measure warm: the first run
-in a fresh tree compiles the kernels (its CPU is mostly numba's).
+sitting (``--tree /tmp/base --tree . --repeat 3``: the trees' runs alternated, each
+part's min and median printed; on a shared machine whose speed drifts by 1.3x within
+the hour, a single pair of runs says little, while the FFT convolution count, which
+no load moves, is exact).  Measure warm: the first run in a fresh tree compiles the
+kernels (its CPU is mostly numba's).
 
-Run:  python benchmarks/bench_run_profile.py --tree . [--out DIR] [--args "run ..."]
+Run:  python benchmarks/bench_run_profile.py --tree . [--tree OTHER --repeat N]
+      [--out DIR] [--args "run ..."]
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ import json
 import os
 import resource
 import shlex
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -158,14 +163,8 @@ def profile_run(tree: Path, args: list[str]) -> dict:
     return data
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--tree", default=".", help="hipdyn source tree to measure")
-    ap.add_argument("--out", default=None, help="result directory of the run (default: temp)")
-    ap.add_argument("--args", default="run", help="hipdyn arguments (default: 'run')")
-    ap.add_argument("--no-startup", action="store_true", help="skip --version/--help timing")
-    opts = ap.parse_args()
-    tree = Path(opts.tree).resolve()
+def _measure(tree: Path, opts) -> tuple[dict, dict]:
+    """One profiled run of ``tree``: (profile data, the run's summary)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = opts.out or str(Path(tmp) / "run")
         args = shlex.split(opts.args)
@@ -174,30 +173,71 @@ def main() -> int:
         data = profile_run(tree, args)
         summary = Path(out) / "summary.json"
         wear = json.loads(summary.read_text()) if summary.is_file() else {}
-    print(f"tree {tree}")
-    print(f"{'part':<44} {'CPU s':>8} {'calls':>8} {'wall s':>8}")
-    print(f"{'whole process (user+sys)':<44} {data['child_cpu']:8.2f}   "
-          f"wall {data['child_wall']:.2f} s")
-    print(f"{'main()':<44} {data['cpu']:8.2f}   wall {data['wall']:.2f} s")
-    print(f"{'importing hipdyn.cli':<44} {data['import']:8.2f}")
-    for key in sorted(data["parts"], key=lambda k: -data["parts"][k][0]):
-        ct, nc, wt = data["parts"][key]
-        print(f"{key:<44} {ct:8.2f} {nc:8d} {wt:8.2f}")
-    for key, count in data.get("counts", {}).items():
+    return data, wear
+
+
+def _report(tree: Path, runs: list[tuple[dict, dict]]) -> None:
+    """Each part's CPU and wall: the value of one run, or min / median over several."""
+    many = len(runs) > 1
+
+    def fmt(values: list[float]) -> str:
+        if not many:
+            return f"{values[0]:8.2f}"
+        return f"{min(values):8.2f} {statistics.median(values):8.2f}"
+
+    head = "  min s   median" if many else "   CPU s"
+    print(f"tree {tree}" + (f" ({len(runs)} runs, alternated)" if many else ""))
+    print(f"{'part':<44} {head} {'calls':>8}   wall s")
+    print(f"{'whole process (user+sys)':<44} {fmt([d['child_cpu'] for d, _ in runs])}   "
+          f"wall {fmt([d['child_wall'] for d, _ in runs]).strip()} s")
+    print(f"{'main()':<44} {fmt([d['cpu'] for d, _ in runs])}   "
+          f"wall {fmt([d['wall'] for d, _ in runs]).strip()} s")
+    print(f"{'importing hipdyn.cli':<44} {fmt([d['import'] for d, _ in runs])}")
+    first = runs[0][0]
+    for key in sorted(first["parts"], key=lambda k: -first["parts"][k][0]):
+        cpu = [d["parts"].get(key, [0.0, 0, 0.0])[0] for d, _ in runs]
+        wall = [d["parts"].get(key, [0.0, 0, 0.0])[2] for d, _ in runs]
+        print(f"{key:<44} {fmt(cpu)} {first['parts'][key][1]:8d} {fmt(wall)}")
+    for key, count in first.get("counts", {}).items():
         print(f"{key:<44} {'':>8} {count:8d}")
+    wear = runs[0][1]
     for key in ("linear_wear_cup_um_per_Mc", "linear_wear_head_um_per_Mc",
                 "volumetric_wear_total_mm3_per_Mc", "rhs_evaluations"):
         if key in wear:
             print(f"{key:<44} {wear[key]:.6g}")
-    if not opts.no_startup:
-        env = dict(os.environ, PYTHONPATH=str(tree))
-        for extra in (["--version"], ["run", "--help"]):
-            code = "import sys; from hipdyn.cli import main; sys.exit(main())"
-            best = min(_child_cpu([sys.executable, "-c", code, *extra], env, str(tree))
-                       for _ in range(3))
-            print(f"{'hipdyn ' + ' '.join(extra) + ' (best of 3)':<44} {best[0]:8.2f}   "
-                  f"wall {best[1]:.2f} s")
-    return int(data["rc"] or 0)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tree", action="append", default=None,
+                    help="hipdyn source tree to measure (repeat it to compare trees)")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs of each tree, alternated (min and median reported)")
+    ap.add_argument("--out", default=None, help="result directory of the run (default: temp)")
+    ap.add_argument("--args", default="run", help="hipdyn arguments (default: 'run')")
+    ap.add_argument("--no-startup", action="store_true", help="skip --version/--help timing")
+    opts = ap.parse_args()
+    trees = [Path(t).resolve() for t in (opts.tree or ["."])]
+    runs: dict[Path, list] = {t: [] for t in trees}
+    rc = 0
+    # alternated, so that a change of the shared machine's speed falls on every tree alike
+    for _ in range(max(opts.repeat, 1)):
+        for tree in trees:
+            data, wear = _measure(tree, opts)
+            runs[tree].append((data, wear))
+            rc = rc or int(data["rc"] or 0)
+    for tree in trees:
+        _report(tree, runs[tree])
+        if not opts.no_startup:
+            env = dict(os.environ, PYTHONPATH=str(tree))
+            for extra in (["--version"], ["run", "--help"]):
+                code = "import sys; from hipdyn.cli import main; sys.exit(main())"
+                best = min(_child_cpu([sys.executable, "-c", code, *extra], env, str(tree))
+                           for _ in range(3))
+                print(f"{'hipdyn ' + ' '.join(extra) + ' (best of 3)':<44} {best[0]:8.2f}   "
+                      f"wall {best[1]:.2f} s")
+        print()
+    return rc
 
 
 if __name__ == "__main__":
