@@ -35,11 +35,6 @@ import math
 
 import numba
 
-# The helpers of table_contact are inlined at numba's IR level: called out of line (each
-# passing the table's row array) table_contact took 700 ns a call, inlined 462 ns (min of
-# 15 alternated A/B loops of 20 000 calls on a table of the founding cup worn 17 updates;
-# the same values to the bit).  The dynamics reads it at every RHS evaluation.
-
 #: offsets into a table row
 NORMAL, TANGENT_1, TANGENT_2, HALF_RANGE, STRETCH, CURVE = 0, 3, 6, 9, 10, 11
 
@@ -49,7 +44,7 @@ def row_length(levels: int, cells: int) -> int:
     return CURVE + 3 * levels + 2 * cells * cells
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _catmull(t):
     """Catmull–Rom weights of the four stencil points at t ∈ [0, 1], and their derivatives."""
     t2 = t * t
@@ -61,7 +56,7 @@ def _catmull(t):
     return w0, w1, w2, w3, d0, d1, d2, d3
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _map_cell(x, half, stretch, cells):
     """Cell index, local coordinate, dξ/dx and whether x lies inside ``[−A, A]``.
 
@@ -80,7 +75,7 @@ def _map_cell(x, half, stretch, cells):
     return i, u - i, dxi * 0.5 * (cells - 1)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def map_value(row, start, cells, half, stretch, a, b):
     """Bicubic value and gradient (∂/∂a, ∂/∂b) of the map at ``row[start:start+K²]``.
 
@@ -112,7 +107,7 @@ def map_value(row, start, cells, half, stretch, a, b):
     return val, ga * ua, gb * vb
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def curve(row, levels, x):
     """``f_j(x)`` [N] and ``Ψ_j(x) = ∫₀ˣ f_j`` [J] of a row's force–approach curve, x > 0."""
     ld, lf, psi = CURVE, CURVE + levels, CURVE + 2 * levels
@@ -132,7 +127,7 @@ def curve(row, levels, x):
     return f, row[psi + i] + (x * f - math.exp(x0 + y0)) / (m + 1.0)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def row_force(row, levels, cells, ex, ey, ez, norm):
     """∇U [N] (the elastic force on the head is its negative) and δ [m] of one table row."""
     n0x, n0y, n0z = row[NORMAL], row[NORMAL + 1], row[NORMAL + 2]
