@@ -301,10 +301,10 @@ def test_the_cup_map_made_once_per_solve_equals_mapping_every_row(pe_case, iso_g
     nodes, so the cycle makes that map once per solve and scales it by the row's force:
     the cup's wear, sliding, cross-shear and creep stress equal mapping every row afresh
     (what the cycle did until 2026-12-24) to rounding; a map kept across solves is far off.
-    Also the compiled creep sum against its closed form."""
+    Also the compiled creep sum of rows sharing a map against its closed form, row by row."""
     from helpers import cycles_with_switch
 
-    from hipdyn.wear.deposit import add_power
+    from hipdyn.wear.deposit import add_power_sum
     from hipdyn.wear.solved import CycleKinematics
 
     case = pe_case.replace(wear={"mesh_level": 5})
@@ -322,10 +322,15 @@ def test_the_cup_map_made_once_per_solve_equals_mapping_every_row(pe_case, iso_g
     areas, val, cosn = rng.uniform(1e-7, 2e-7, 50), rng.uniform(0, 2e7, 30), rng.uniform(
         0.5, 1.0, 30)
     idx = rng.permutation(50)[:30]
+    # three rows on one map: each row's pressures scaled to carry its force, p^n Δt summed
+    forces, steps = np.array([1500.0, 2200.0, 900.0]), np.array([1e-3, 2e-3, 1.5e-3])
     acc = np.zeros(50)
-    add_power(acc, areas, idx, val, cosn, 30, 1500.0, 1e-3, 1.161)
+    add_power_sum(acc, areas, idx, val, cosn, 30, float(np.sum(forces ** 1.161 * steps)),
+                  1.161)
     want = np.zeros(50)
-    want[idx] = (val * 1500.0 / np.sum(areas[idx] * val * cosn)) ** 1.161 * 1e-3
+    for f, dt in zip(forces, steps, strict=True):
+        p = val * f / np.sum(areas[idx] * val * cosn)
+        want[idx] += p ** 1.161 * dt
     np.testing.assert_allclose(acc, want, rtol=1e-13, atol=0)
 
 

@@ -15,7 +15,7 @@ import numpy as np
 from hipdyn.cells import cap_candidates
 from hipdyn.wear.laws import severity_at
 
-__all__ = ["add_power", "deposit", "node_pressure", "sphere_rows"]
+__all__ = ["add_power_sum", "deposit", "node_pressure", "sphere_rows"]
 
 
 @numba.njit(cache=True)
@@ -66,7 +66,7 @@ def node_pressure(dirs, cand, rot, e, n, t1, t2, p, dx, half, r_map, r_node, is_
 @numba.njit(cache=True)
 def carried_load(areas, idx, val, cosn, m):
     """``Σ A p cos θ`` [N] over the nodes ``idx[:m]``: the load their pressures carry along
-    n (the node quadrature that :func:`deposit` and :func:`add_power` scale to the force)."""
+    n (the node quadrature that :func:`deposit` and :func:`add_power_sum` scale to the force)."""
     total = 0.0
     for j in range(m):
         total += areas[idx[j]] * val[j] * cosn[j]
@@ -136,20 +136,23 @@ def deposit(dirs, rot, areas, idx, val, cosn, m, force, ve, om, r_head, dt, work
 
 
 @numba.njit(cache=True)
-def add_power(acc, areas, idx, val, cosn, m, force, dt, exponent):
-    """Add ``p^n Δt`` at the nodes ``idx[:m]`` (the liner's creep sum), their pressures
-    scaled as :func:`deposit` scales them (to carry ``force`` along n).
+def add_power_sum(acc, areas, idx, unit, cosn, m, load_power, exponent):
+    """Add ``(p_unit/L)^n Σ_rows F^n Δt`` at the nodes ``idx[:m]``: the creep sum of rows
+    that share one pressure map.
 
-    Compiled: on the wide polyethylene patch (thousands of cup nodes per row) the numpy
-    form cost 0.7 ms a row, 18 of the 94 s of a 1-Mc mop-uhmwpe run.
+    ``unit``: the nodes' pressures per newton of a solved field, ``L`` =
+    :func:`carried_load` of them, ``load_power`` = ``Σ F^n Δt`` over the rows.  Each
+    row's node pressure is ``p = F p_unit / L`` (scaled to carry F along n, as
+    :func:`deposit` scales it), so its ``p^n Δt = (p_unit/L)^n F^n Δt``: the rows'
+    sum takes one power per node, not one per node and row.  On a polyethylene
+    liner's patch (8 200 cup nodes a solve) the per-row sums took 2.3 s of the 21 s
+    of CPU of a 1-Mc mop-uhmwpe run.
     """
-    total = carried_load(areas, idx, val, cosn, m)
-    if total <= 0.0:
+    total = carried_load(areas, idx, unit, cosn, m)
+    if total <= 0.0 or load_power <= 0.0:
         return
-    scale = force / total
     for j in range(m):
-        acc[idx[j]] += (val[j] * scale) ** exponent * dt
-
+        acc[idx[j]] += (unit[j] / total) ** exponent * load_power
 
 
 @numba.njit(cache=True, nogil=True)
@@ -173,7 +176,8 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
     by less than the turn times the head radius (half a node spacing in the solved
     schedule); a mild/severe law's severe share reads the group's mean pressure.  Each
     row's peak node pressure is its own (the cup's map is the same,
-    scaled by the row's force); the liner's creep sum Σ p^n Δt is each row's own too.
+    scaled by the row's force); the liner's creep sum Σ p^n Δt is each row's own too,
+    summed over the rows of a map as ``(p_unit/L)^n Σ F^n Δt`` (:func:`add_power_sum`).
 
     ``cup``, ``head``: :class:`hipdyn.layout.SurfaceNodes`; ``*_acc``: (work, slide,
     tensor, severe work) of each surface; ``*_band``: its severity band (p_on, p_full,
@@ -192,6 +196,7 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
     dh_cup, sl_cup, tn_cup, sv_cup = cup_acc
     dh_head, sl_head, tn_head, sv_head = head_acc
     n_rows = rows.shape[0]
+    creep_load = 0.0                     # Σ F^n Δt of the rows on the current cup map
     k = 0
     while k < n_rows:
         # the group: consecutive rows while the femur has turned less than the bound
@@ -226,6 +231,10 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
         # the cup's nodes do not move: until the next solve every row maps the same field
         # onto the same nodes, so the map is made once per solve and scaled by the force
         if cup_count < 0 or not reuse_cup_map:
+            if creep_load > 0.0:        # the rows of the map before: their creep sum
+                add_power_sum(creep, cup.areas_m2, cup_idx, cup_unit, cup_cos, cup_count,
+                              creep_load, creep_n)
+                creep_load = 0.0
             cnt = cap_candidates(cup, normal[0], normal[1], normal[2], cos_min, sin_min)
             cup_count = node_pressure(cup.directions, cup.candidates[:cnt], eye, e, normal,
                                       t1, t2, p_unit, dx, half, r_cup, r_head, False,
@@ -240,10 +249,7 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
             fq = force[jq]
             peak[jq] = pm if end - k == 1 else pm * (fq / f if f > 0.0 else 0.0)
             if creep.shape[0] > 0:
-                for c in range(cup_count):
-                    cup_val[c] = cup_unit[c] * fq
-                add_power(creep, cup.areas_m2, cup_idx, cup_val, cup_cos, cup_count, fq,
-                          dt[jq], creep_n)
+                creep_load += fq ** creep_n * dt[jq]
         # the head's cap axis in the femur frame, Rᵀ n
         nx = rot[0, 0] * normal[0] + rot[1, 0] * normal[1] + rot[2, 0] * normal[2]
         ny = rot[0, 1] * normal[0] + rot[1, 1] * normal[1] + rot[2, 1] * normal[2]
@@ -255,4 +261,7 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
                 step, dh_head, sl_head, tn_head, head_band[0], head_band[1], sv_head,
                 head_band[2])
         k = end
+    if creep_load > 0.0:
+        add_power_sum(creep, cup.areas_m2, cup_idx, cup_unit, cup_cos, cup_count, creep_load,
+                      creep_n)
     return cup_count
