@@ -324,14 +324,21 @@ def test_the_cup_map_made_once_per_solve_equals_mapping_every_row(pe_case, iso_g
     idx = rng.permutation(50)[:30]
     # three rows on one map: each row's pressures scaled to carry its force, p^n Δt summed
     forces, steps = np.array([1500.0, 2200.0, 900.0]), np.array([1e-3, 2e-3, 1.5e-3])
-    acc = np.zeros(50)
+    before = rng.uniform(1e5, 2e5, 50)       # what earlier maps added: kept, not overwritten
+    acc = before.copy()
     add_power_sum(acc, areas, idx, val, cosn, 30, float(np.sum(forces ** 1.161 * steps)),
                   1.161)
-    want = np.zeros(50)
+    want = before.copy()
     for f, dt in zip(forces, steps, strict=True):
         p = val * f / np.sum(areas[idx] * val * cosn)
         want[idx] += p ** 1.161 * dt
     np.testing.assert_allclose(acc, want, rtol=1e-13, atol=0)
+    assert np.all(acc[idx] > before[idx])
+    # a map that carries no load, or rows without load, add nothing
+    for unit, load in ((np.zeros(30), 1.0), (val, 0.0)):
+        acc = before.copy()
+        add_power_sum(acc, areas, idx, unit, cosn, 30, load, 1.161)
+        np.testing.assert_array_equal(acc, before)
 
 
 # ---- counterface roughness ------------------------------------------------------------

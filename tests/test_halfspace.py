@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from hipdyn.contact import halfspace
 from hipdyn.contact.gap import ContactGrid, gap_on_grid
 from hipdyn.contact.halfspace import HalfSpaceSolver, cold_start, foundation_pressure, love_kernel
 
@@ -140,7 +141,7 @@ def test_a_cold_solve_on_a_guessed_box_is_the_whole_grids(scale):
     assert (solver.box_misses > 0) == (scale < 0.5)
 
 
-def test_a_cold_start_is_hertz_field_of_the_expected_approach():
+def test_a_cold_start_is_hertz_field_of_the_expected_approach(monkeypatch):
     """``cold_start`` on the paraboloid of the founding pair at Hertz's approach is
     Hertz's ellipsoid p₀√(1 − r²/a²) (up to scale), and a λ-like solve (tolerance
     5e-2) from it needs fewer FFT convolutions than one from the uniform start, with
@@ -170,3 +171,15 @@ def test_a_cold_start_is_hertz_field_of_the_expected_approach():
         counts[factor] = solver.convolutions
         assert sol.approach_m == pytest.approx(tight.approach_m, rel=3e-3, abs=0)
     assert max(counts[k] for k in (0.7, 1.0, 1.4)) < counts[None]
+    # the solve starts from the field of the approach it was given (not of its box's
+    # 0.7 of it): the first iterate is cold_start's, rescaled to the load
+    seen = []
+    real = halfspace.cold_start
+
+    def spy(g, approach):
+        seen.append(approach)
+        return real(g, approach)
+
+    monkeypatch.setattr(halfspace, "cold_start", spy)
+    HalfSpaceSolver(n, dx, ESTAR).solve(gap, f, tol=5e-2, approach_guess_m=tight.approach_m)
+    assert seen == [tight.approach_m]

@@ -170,7 +170,8 @@ class HalfSpaceSolver:
         """Pressure carrying ``force_N`` on the rigid gap ``gap_m`` (n, m) [m].
 
         ``warm``: a previous pressure field (any scale) to start from; otherwise
-        a uniform pressure on the cells within the smallest 10 % of the gap.
+        :func:`cold_start`'s field of ``approach_guess_m`` when given, else a uniform
+        pressure on the cells within the smallest 10 % of the gap.
         Polonsky & Keer (Wear 231:206, 1999), with the load enforced by
         rescaling after every step.
 
@@ -188,7 +189,7 @@ class HalfSpaceSolver:
           ``g < δ``, and well inside that.  The box holds the cells with
           ``g ≤ BOX_APPROACH_FRACTION × δ``, δ guessed from the last solve's
           approach scaled as Hertz's, ``δ ∝ F^(2/3)`` (a cold solve, without ``warm``,
-          starts on the whole grid).  Its solution is the whole
+          from ``approach_guess_m`` if given, else on the whole grid).  Its solution is the whole
           grid's when the deformed gap ``g + w − δ`` is ≥ 0 on every cell outside
           (one full-grid convolution checks it); where it is not, the box grows to
           take those cells in and the iteration goes on from where it is.  On the
@@ -210,15 +211,18 @@ class HalfSpaceSolver:
         else:
             p = None
         guess = None
+        # an expected approach (cold solves): finite and positive, else none
+        expected = (approach_guess_m if approach_guess_m is not None
+                    and 0.0 < approach_guess_m < math.inf else None)
         # only a warm solve reads the last solve's approach: a cold one depends on its
         # arguments alone (a resumed run repeats the uninterrupted one exactly)
         if box and p is not None and self._last is not None:
             guess = (self._last[0] * (force_N / self._last[1]) ** (2.0 / 3.0)
                      * BOX_APPROACH_FRACTION)
-        elif box and p is None and approach_guess_m is not None and approach_guess_m > 0.0:
+        elif box and p is None and expected is not None:
             guess = approach_guess_m * BOX_APPROACH_FRACTION
         lo = (0, 0, self.n, self.m) if guess is None else _box(g0 <= guess, None, self.n, self.m)
-        if p is None and approach_guess_m is not None and approach_guess_m > 0.0:
+        if p is None and expected is not None:
             p = cold_start(g0, approach_guess_m)
         it = 0
         while True:
@@ -276,10 +280,12 @@ def cold_start(gap_m: np.ndarray, approach_m: float) -> np.ndarray | None:
     ``p₀ √(1 − r²/a²)``), any scale (the solve rescales it to the load).  Off the
     sphere's shape (a worn pocket, another direction than the one δ was measured
     along) it is still a field of about the right extent and shape, where the
-    uniform start on the smallest 10 % of the gap is not: on the cold λ solves of
-    the default run's tables it took 37 % fewer FFT convolutions, at the same
-    accuracy of the approach (benchmarks/bench_solved_pressure.py).  None when no
-    cell lies below δ/2.
+    uniform start on the smallest 10 % of the gap is not: a table on the founding cup
+    worn over the default run's 17 updates took 7 375 FFT convolutions instead of
+    8 501 (its curve's warm solves included; benchmarks/bench_solved_pressure.py),
+    the default run 52 878 instead of 56 856, its figures within 1e-4.  The gap's
+    minimum is taken to be 0 (the caller's touching position).  None when no cell
+    lies below δ/2.
     """
     start = np.sqrt(np.maximum(COLD_START_EDGE_FRACTION * approach_m - gap_m, 0.0))
     return start if start.any() else None

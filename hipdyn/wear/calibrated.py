@@ -345,8 +345,8 @@ def _scale_map(solver: SolvedWear, normal, rotation, grids, reach: np.ndarray,
 
     A ratio of two approaches on one grid, the curve's (:data:`SCALE_TOLERANCE`).
     ``approach_ref``: the curve's approach along n_j at ``force_ref``, each node's box
-    (:meth:`hipdyn.contact.halfspace.HalfSpaceSolver.solve`; a node whose contact
-    reaches past it grows it).
+    and starting field (:meth:`hipdyn.contact.halfspace.HalfSpaceSolver.solve`; a node
+    whose contact reaches past the box grows it).
     """
     dirs = map_directions(normal)
     stride = 1 if solver.foundation else SCALE_STRIDE
@@ -360,7 +360,7 @@ def _scale_map(solver: SolvedWear, normal, rotation, grids, reach: np.ndarray,
         # each node solved cold: started from its neighbour's field (another direction, another
         # contact), the solves of an 8-Mc founding cup came out up to 4x too deep, λ stuck at its
         # limit of 5 where cold solves give 1.3-1.7, and the head sank 8 µm into that soft
-        # spot at the load peak (1.08x the load); cold costs about twice the iterations
+        # spot at the load peak (1.08x the load); cold costs more iterations than warm
         solver._warm = None
         solver._reach = float(reach[i, j])
         _, sol, e = solver.solve(dirs[i, j], rotation, force_ref, grids,

@@ -231,7 +231,7 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
         # the cup's nodes do not move: until the next solve every row maps the same field
         # onto the same nodes, so the map is made once per solve and scaled by the force
         if cup_count < 0 or not reuse_cup_map:
-            if creep_load > 0.0:        # the rows of the map before: their creep sum
+            if creep_load != 0.0:       # the rows of the map before: their creep sum
                 add_power_sum(creep, cup.areas_m2, cup_idx, cup_unit, cup_cos, cup_count,
                               creep_load, creep_n)
                 creep_load = 0.0
@@ -261,7 +261,7 @@ def sphere_rows(rows, force, rotation, velocity, omega, dt, normal, t1, t2, p_un
                 step, dh_head, sl_head, tn_head, head_band[0], head_band[1], sv_head,
                 head_band[2])
         k = end
-    if creep_load > 0.0:
+    if creep_load != 0.0:               # (a NaN force reaches the creep sum, as it did row by row)
         add_power_sum(creep, cup.areas_m2, cup_idx, cup_unit, cup_cos, cup_count, creep_load,
                       creep_n)
     return cup_count

@@ -159,7 +159,9 @@ class FixedSchedule:
         return {}
 
     def checks_geometry(self, more: bool) -> bool:
-        return True
+        # without wear the cup stays the unworn sphere and a run writes no wear history:
+        # coal's check (0.12 s, most of it building the cup's BVH) would show nothing
+        return self.enabled
 
     def centre_at_peak(self):
         return None

@@ -191,7 +191,7 @@ class SolvedWear:
         set so that the rigid gap just closes (min g = 0) and the solver's approach
         δ is then the elastic approach.  The grid grows until the contact clears
         its border cells.  ``approach_guess_m``: a cold half-space solve's box
-        (:meth:`HalfSpaceSolver.solve`).
+        and starting field (:meth:`HalfSpaceSolver.solve`).
         """
         g = self.case.geometry
         if grids is None:
