@@ -10,6 +10,7 @@ import pytest
 
 from hipdyn.couples import COUPLES
 from hipdyn.errors import CaseError
+from hipdyn.gait import iso14242_1
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.layout import TIMESERIES_COLUMNS
 from hipdyn.lubrication import (
@@ -20,6 +21,7 @@ from hipdyn.lubrication import (
     entraining_velocity_m_per_s,
     equivalent_radius_m,
     femur_angular_velocity,
+    film_timeseries,
     lubrication_summary,
     min_film_thickness_m,
     regime_fractions,
@@ -252,3 +254,38 @@ def test_rows_without_contact_are_left_out(iso_gait):
     assert s["mean_film_thickness_nm"] == pytest.approx(kept["mean_film_thickness_nm"], rel=1e-12,
                                                         abs=0)
     assert s["min_film_thickness_nm"] >= full["min_film_thickness_nm"]
+
+
+# ---- surviving mutants of 2026-12-24: the load-line fallback, the case's thresholds ----
+
+def test_missing_contact_direction_falls_back_to_the_load_line():
+    """Rows without a contact direction take n = -F/|F| of their own row (a gait whose
+    load turns, unlike ISO 14242-1's fixed load axis)."""
+    s = np.linspace(0, 1, 100, endpoint=False)
+    angles = np.column_stack([0.4 * np.sin(2 * np.pi * s), 0.1 * np.cos(2 * np.pi * s),
+                              0.1 * np.sin(4 * np.pi * s)])
+    force = np.column_stack([400 * np.sin(2 * np.pi * s), -1500 - 500 * np.cos(2 * np.pi * s),
+                             300 * np.cos(2 * np.pi * s)])
+    gait = GaitCycle(s, angles, force, 1.0, "pelvis")
+    frame = _iso_frame(gait, 200)
+    gap = slice(100, 150)
+    for a in "xyz":
+        frame.loc[100:149, f"contact_dir_cup_{a}"] = 0.0
+    u = entraining_velocity_m_per_s(frame, Case(), gait)
+    load = frame[[f"load_{a}_N" for a in "xyz"]].to_numpy()[gap]
+    n = -load / np.linalg.norm(load, axis=1, keepdims=True)
+    omega = femur_angular_velocity(gait, frame.time_s.to_numpy()[gap])
+    expected = 0.5 * 0.014 * np.linalg.norm(np.cross(omega, n), axis=1)
+    np.testing.assert_allclose(u[gap], expected, rtol=1e-10, atol=1e-9 * expected.max())
+
+
+def test_summary_uses_the_case_thresholds():
+    gait = iso14242_1()
+    frame = _iso_frame(gait, 300)
+    case = Case().replace(lubrication={"boundary_lambda": 0.8, "full_film_lambda": 2.0})
+    lam = film_timeseries(frame, case, gait)["lambda_ratio"].to_numpy()
+    s = lubrication_summary(frame, case, gait)
+    expected = regime_fractions(lam, 0.8, 2.0)
+    assert expected != regime_fractions(lam)          # the thresholds matter on this cycle
+    for key, value in expected.items():
+        assert s[key] == pytest.approx(value, rel=1e-12, abs=1e-12)

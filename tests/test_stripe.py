@@ -214,3 +214,44 @@ def test_outline_encloses_the_band():
     assert np.ptp(a) == pytest.approx(length, rel=1e-9, abs=0)
     assert np.ptp(b) == pytest.approx(width, rel=1e-9, abs=0)
     assert stripe_outline(None, moments, R, length, width).shape == (0, 3)
+
+
+# ---- surviving mutants of 2026-12-24: each surface's own radius, the resolved share ----
+
+def test_node_figures_use_each_surfaces_own_radius(sphere):
+    verts, areas = sphere
+
+    class Head:
+        directions, areas_m2, radius_m = verts, areas, 0.014
+        rim_depth_m = band(verts, 8e-3, 1e-3)
+
+    class Cup(Head):
+        radius_m = 0.01405
+
+    s = stripe_summary(Head, Cup)
+    for surf, side in ((Head, "head"), (Cup, "cup")):
+        length, width, _ = stripe_figures(verts, areas, surf.rim_depth_m, surf.radius_m)
+        assert s[f"stripe_{side}_length_mm"] == pytest.approx(length * 1e3, rel=1e-12, abs=0)
+        assert s[f"stripe_{side}_width_mm"] == pytest.approx(width * 1e3, rel=1e-12, abs=0)
+    assert s["stripe_cup_length_mm"] == pytest.approx(
+        s["stripe_head_length_mm"] * 0.01405 / 0.014, rel=1e-6, abs=0)
+
+
+@pytest.mark.parametrize("share", [0.5, 0.6, 0.95])
+def test_moments_at_or_above_the_resolved_share_are_used(sphere, share):
+    verts, areas = sphere
+    rng = np.random.default_rng(2)
+    moments = np.zeros(MOMENT_COUNT)
+    u = _uniform_band_points(rng, 7e-3, 0.8e-3, 20_000)
+    add_moments(moments, projected(stripe_frame([1.0, 0, 0]), u, R), np.ones(len(u)))
+
+    class Surface:
+        directions, areas_m2, radius_m = verts, areas, R
+        rim_depth_m = band(verts, 8e-3, 1e-3, 2e-6)
+        rim_volume_m3 = float(areas @ rim_depth_m)
+        stripe_moments = moments * share * rim_volume_m3 / moments[0]
+
+    s = stripe_summary(Surface, Surface)
+    assert s["stripe_head_resolved"] is True
+    assert s["stripe_head_length_mm"] == pytest.approx(7.0, rel=0.02, abs=0)
+

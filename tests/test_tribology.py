@@ -17,6 +17,7 @@ from hipdyn.contact.laws import (
     damping_from_case,
 )
 from hipdyn.dynamics import head_rhs
+from hipdyn.errors import CaseError
 from hipdyn.gait import iso14242_1
 from hipdyn.layout import N_COLUMNS
 from hipdyn.lubrication import (
@@ -25,10 +26,16 @@ from hipdyn.lubrication import (
     equivalent_radius_m,
     min_film_thickness_m,
 )
-from hipdyn.params import Case
+from hipdyn.params import Case, case_from_dict
 from hipdyn.simulate import Simulation, timeseries_frame
-from hipdyn.tribology import contact_point_sliding, lambda_wear_multiplier, wear_multiplier
-from hipdyn.vibration import vibration_spectrum, vibration_summary
+from hipdyn.tribology import (
+    contact_point_sliding,
+    lambda_wear_multiplier,
+    smoothstep,
+    tribology_summary,
+    wear_multiplier,
+)
+from hipdyn.vibration import CUTOFF_HZ, vibration_spectrum, vibration_summary
 
 # ---- viscous damping ------------------------------------------------------------------
 
@@ -253,3 +260,114 @@ def test_bad_tribology_input(toml, fragment, tmp_path, capsys):
     assert code == 2
     assert err.startswith("hipdyn: error: ") and err.count("\n") == 0
     assert fragment in err, err
+
+
+# ---- surviving mutants of 2026-12-24: the step's shape, the contact point's travel, the
+# summary's volumes, the vibration band ----
+
+def test_wear_multiplier_off_the_midpoint_is_the_c1_step():
+    x = np.array([0.25, 0.75])
+    np.testing.assert_allclose(smoothstep(x), 3 * x**2 - 2 * x**3, rtol=1e-12, atol=0)
+    m = wear_multiplier([1.5, 2.5], 1.0, 3.0, 0.2)
+    np.testing.assert_allclose(m, [1 - 0.8 * 0.15625, 1 - 0.8 * 0.84375], rtol=1e-12, atol=0)
+
+
+def test_lambda_multiplier_weights_by_sliding_speed():
+    frame = pd.DataFrame({"contact_force_N": [1000.0, 1000.0],
+                          "slip_speed_mm_s": [10.0, 30.0], "lambda_ratio": [0.5, 4.0]})
+    case = Case().replace(wear={"lambda_factor": "regime", "full_film_wear_multiplier": 0.2})
+    assert lambda_wear_multiplier(frame, case) == pytest.approx((1 + 3 * 0.2) / 4, rel=1e-12,
+                                                                abs=0)
+
+
+def _head_turning_frame(cycles=2, rows=1001, turn=0.2):
+    theta = np.linspace(0.0, turn, rows)
+    head = np.column_stack([np.zeros(rows), np.cos(theta), np.sin(theta)])
+    cup = np.tile([0.0, 1.0, 0.0], (rows, 1))
+    frame = pd.DataFrame({"cycle": np.repeat(np.arange(cycles), -(-rows // cycles))[:rows],
+                          "contact_force_N": np.full(rows, 1500.0),
+                          **{f"contact_dir_cup_{a}": cup[:, i] for i, a in enumerate("xyz")},
+                          **{f"contact_dir_head_{a}": head[:, i] for i, a in enumerate("xyz")}})
+    return frame
+
+
+def test_contact_point_sliding_head_radius_factor_and_cycles():
+    case = case_from_dict({"material": {"head_wear_factor_mm3_per_N_m": 1e-7}})
+    k_head = case.material.head_wear_factor_m2_per_N
+    assert k_head != case.material.cup_wear_factor_m2_per_N
+    out = contact_point_sliding(_head_turning_frame(), case)
+    chord = 1000 * 2 * math.sin(0.2 / 2000)            # 1000 chords of 0.2 mrad
+    dist_m = 0.014 * chord / 2                          # per cycle, two cycles
+    assert out["sliding_distance_contact_point_head_mm_per_cycle"] == pytest.approx(
+        dist_m * 1e3, rel=1e-9, abs=0)
+    assert out["volumetric_wear_contact_point_head_mm3_per_Mc"] == pytest.approx(
+        k_head * 1500.0 * dist_m * 1e6 * 1e9, rel=1e-9, abs=0)
+    assert out["sliding_distance_contact_point_cup_mm_per_cycle"] == 0.0
+
+
+def test_contact_point_travel_breaks_at_a_gap():
+    frame = _head_turning_frame(cycles=1)
+    for a in "xyz":
+        frame.loc[400:599, f"contact_dir_head_{a}"] = 0.0
+    out = contact_point_sliding(frame, Case())
+    steps = (399 + 400) * 2 * math.sin(0.2 / 2000)     # rows 0-399 and 600-1000 only
+    assert out["sliding_distance_contact_point_head_mm_per_cycle"] == pytest.approx(
+        0.014 * steps * 1e3, rel=1e-9, abs=0)
+
+
+def test_tribology_summary_selected_and_lubricated_volumes():
+    frame = _head_turning_frame(cycles=1)
+    frame["slip_speed_mm_s"] = 10.0
+    frame["lambda_ratio"] = np.where(np.arange(len(frame)) < 500, 0.5, 4.0)
+    cp = Case().replace(wear={"sliding_definition": "contact-point"})
+    s = tribology_summary(frame, cp, 7.0)
+    assert s["volumetric_wear_selected_total_mm3_per_Mc"] == pytest.approx(
+        s["volumetric_wear_contact_point_total_mm3_per_Mc"], rel=1e-12, abs=0)
+    assert tribology_summary(frame, Case(), 7.0)[
+        "volumetric_wear_selected_total_mm3_per_Mc"] == 7.0
+    reg = Case().replace(wear={"lambda_factor": "regime", "full_film_wear_multiplier": 0.2})
+    s = tribology_summary(frame, reg, 7.0)
+    assert s["wear_lambda_multiplier"] == pytest.approx((500 + 501 * 0.2) / 1001, rel=1e-12,
+                                                        abs=0)
+    assert s["volumetric_wear_lubricated_total_mm3_per_Mc"] == pytest.approx(
+        7.0 * s["wear_lambda_multiplier"], rel=1e-12, abs=0)
+
+
+def test_vibration_rms_of_an_odd_length_series():
+    dt, n = 1e-4, 9999
+    t = np.arange(n) * dt
+    f = 1200 / (n * dt)                                 # on a bin: periodic over the window
+    e = np.column_stack([np.zeros(n), 0.7 * np.sin(2 * np.pi * f * t), np.zeros(n)])
+    out = vibration_spectrum(t, e, 300.0)
+    assert out["vibration_rms_um"] == pytest.approx(0.7 / math.sqrt(2), rel=1e-9, abs=0)
+
+
+def test_vibration_peak_is_by_power_summed_over_axes():
+    dt, n = 1e-4, 10_000
+    t = np.arange(n) * dt
+    s1, s2 = np.sin(2 * np.pi * 1200 * t), np.sin(2 * np.pi * 700 * t)
+    e = np.column_stack([0.5 * s1, 0.5 * s1, 0.8 * s2])  # power 0.5 at 1200 Hz, 0.64 at 700
+    assert vibration_spectrum(t, e, 300.0)["vibration_peak_frequency_Hz"] == pytest.approx(
+        700.0, abs=1e-6)
+
+
+def test_vibration_rejects_non_uniform_sampling():
+    t = np.arange(100) * 1e-3
+    t[50:] += 0.3e-3
+    with pytest.raises(CaseError, match="uniformly sampled"):
+        vibration_spectrum(t, np.zeros((100, 3)))
+
+
+def test_vibration_band_starts_at_the_cutoff_and_defaults_to_300_hz():
+    dt, n = 1 / 1024, 1024                  # exact binary grid: the 300 Hz bin is 300.0
+    t = np.arange(n) * dt
+    at_cut = np.column_stack([np.sin(2 * np.pi * 300 * t), np.zeros(n), np.zeros(n)])
+    out = vibration_spectrum(t, at_cut, 300.0)
+    assert out["vibration_rms_um"] == pytest.approx(1 / math.sqrt(2), rel=1e-9, abs=0)
+    assert out["vibration_peak_frequency_Hz"] == pytest.approx(300.0, abs=1e-6)
+    slow = np.column_stack([np.sin(2 * np.pi * 200 * t), np.zeros(n), np.zeros(n)])
+    frame = pd.DataFrame({"time_s": t, **{f"head_centre_{a}_um": slow[:, i]
+                                          for i, a in enumerate("xyz")}})
+    s = vibration_summary(frame)
+    assert CUTOFF_HZ == 300.0 and s["vibration_cutoff_Hz"] == 300.0
+    assert s["vibration_rms_um"] < 1e-9
