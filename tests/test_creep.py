@@ -16,8 +16,17 @@ import numpy as np
 import pytest
 from helpers import approx_rel
 
+from hipdyn.clinical import (
+    CLINICAL,
+    VALIDATE_COUPLES,
+    CoupleResult,
+    _is_polyethylene,
+    comparison_rows,
+    couple_figures,
+)
 from hipdyn.couples import COUPLES, UHMWPE_CREEP, UHMWPE_FACTOR_M2_PER_N, XLPE_FACTOR_M2_PER_N
 from hipdyn.params import Case
+from hipdyn.penetration import WALKING_CYCLES_PER_YEAR, Projection, project, summary_keys
 from hipdyn.roughness import COUNTERFACE_LAWS, HEAD_RA_M, counterface_multiplier
 from hipdyn.wear.creep import (
     CREEP_LAWS,
@@ -610,3 +619,147 @@ def test_every_node_on_the_loaded_cells_creeps_and_wears(pe_case):
     missed_creep = int(np.count_nonzero(cw.cup_creep_stress_Pa[loaded] <= 0.0))
     missed_wear = int(np.count_nonzero(cw.cup_dh_m[loaded] <= 0.0))
     assert (missed_creep, missed_wear) == (0, 0)
+
+
+
+# ---- surviving mutants of 2026-12-24: the projection's head wear, its period and keys; the
+# liner's layer modulus and creep bound; the clinical figures and bands ----
+
+YEAR = WALKING_CYCLES_PER_YEAR
+
+
+def test_hard_couple_projection_counts_the_head_wear():
+    """No creep: P = cup wear + head wear, both linear at the last rates (closed form)."""
+    case = Case().replace(material={"couple": "coc-alumina"})
+    head, cup = _surfaces()
+    nh, nc = len(head.depth_m), len(cup.depth_m)
+    cup.add_depth(np.where(np.arange(nc) == 0, 2e-6, 0.0))
+    head.add_depth(np.where(np.arange(nh) == 0, 1e-6, 0.0))
+    hist = [{"Mc": 0.5, "linear_wear_cup_um": 2.0, "linear_wear_head_um": 1.0}]
+    step = Step(np.where(np.arange(nh) == 0, 1e-13, 0.0),
+                np.where(np.arange(nc) == 0, 4e-13, 0.0), 0.1)
+    p = project(case, head, cup, hist, step, None)
+    assert p.at(0.5e6 / YEAR)[0] == approx_rel(3e-3, 1e-12)         # mm, history row
+    n = 10 * YEAR - 0.5e6
+    want = (3e-6 + 5e-13 * n) * 1e3
+    total, wear, creep = p.at(10.0)
+    assert total == approx_rel(want, 1e-9) and wear == approx_rel(want, 1e-9)
+    assert abs(creep) <= 1e-15
+
+
+def test_projected_creep_uses_the_gait_period():
+    """A cycle is period_s of load time: creep(10 y) = ε(σ, N₁₀ T) t, T = 1.2 s."""
+    case = Case().replace(material={"couple": "mop-uhmwpe"}, wear={"mesh_level": 3})
+    head, cup = _surfaces()
+    n, t, T = len(cup.depth_m), case.contact.liner_thickness_m, 1.2
+    law = CREEP_LAWS["power-law"]
+    sigma = np.where(np.arange(n) == 0, 5e6, 0.0)
+    n0 = 0.25 * YEAR
+    cup.add_creep(law.strain(case.material, sigma, n0 * T) * t)
+    c0 = cup.creep_depth_m[0] * 1e6
+    hist = [{"Mc": n0 / 1e6, "penetration_um": c0, "penetration_wear_um": 0.0,
+             "penetration_creep_um": c0}]
+    p = project(case, head, cup, hist, Step(np.zeros(len(head.depth_m)), np.zeros(n), 0.1),
+                sigma, period_s=T)
+    want = float(law.strain(case.material, 5e6, 10 * YEAR * T)) * t * 1e3
+    assert p.at(10.0)[2] == approx_rel(want, 1e-9)
+    assert p.at(10.0)[0] == approx_rel(want, 1e-9)
+
+
+def test_summary_keys_name_the_parts_and_rates():
+    years = np.array([0.0, 0.25, 10.0])
+    wear, creep = np.array([0.0, 0.1, 1.0]), np.array([0.0, 0.3, 0.4])
+    p = Projection(years, wear + creep, wear, creep, 0.25, YEAR)
+    k = summary_keys(p)
+    assert k["penetration_wear_mm_10yr"] == approx_rel(1.0, 1e-12)
+    assert k["penetration_creep_mm_10yr"] == approx_rel(0.4, 1e-12)
+    assert k["penetration_creep_mm_0.25yr"] == approx_rel(0.3, 1e-12)
+    assert k["penetration_wear_rate_mm_per_year"] == approx_rel(0.9 / 9.75, 1e-12)
+    assert k["penetration_creep_rate_mm_per_year"] == approx_rel(0.1 / 9.75, 1e-12)
+    assert k["linear_wear_rate_um_per_year"] == approx_rel(0.9 / 9.75 * 1e3, 1e-12)
+
+
+def _oedometric(m):
+    e, nu = m.cup_youngs_modulus_Pa, m.cup_poisson_ratio
+    return (1 - nu) * e / ((1 + nu) * (1 - 2 * nu))
+
+
+def test_liner_creep_period_and_layer_modulus_closed_form(pe_case):
+    """E_f = (1−ν)E/((1+ν)(1−2ν)) (independent of t); a cycle is T of load time (T=1.25 s):
+    increment = ε(σ, ΔN T) t; over the bound the core gains 0.8 σ/E_f."""
+    T, t, law = 1.25, pe_case.contact.liner_thickness_m, CREEP_LAWS["power-law"]
+    creep = LinerCreep(pe_case, period_s=T)
+    ef = _oedometric(pe_case.material)
+    assert creep.layer_modulus_Pa == approx_rel(ef, 1e-12)
+    cup = cup_surface(0.0141, np.array([0, 0, -1.0]), 90.0, 3)
+    sigma = np.where(np.arange(len(cup.depth_m)) < 5, 6e6, 0.0)
+    inc = creep.increment_m(cup, sigma, 0.01)
+    want = law.strain(pe_case.material, sigma, 0.01e6 * T) * t
+    assert np.allclose(inc, want, rtol=1e-12, atol=1e-12 * want.max())
+    cup.add_creep(inc)
+    bound = creep.interval_Mc(cup, sigma)
+    strain = cup.creep_depth_m[:5] / t
+    gained = law.advance(pe_case.material, strain, sigma[:5], bound * 1e6 * T) - strain
+    assert np.allclose(gained, 0.8 * 6e6 / ef, rtol=1e-6, atol=0.0)
+
+
+def test_creep_bound_ignores_lightly_loaded_fresh_nodes(pe_case):
+    """Node 0 (8 MPa, crept 1e5 s) sets ΔN; node 1 at 2 MPa (< 0.5 × 8) with no strain
+    would cut it much shorter and is left out."""
+    t, law, m = pe_case.contact.liner_thickness_m, CREEP_LAWS["power-law"], pe_case.material
+    creep = LinerCreep(pe_case, period_s=1.0)
+    cup = cup_surface(0.0141, np.array([0, 0, -1.0]), 90.0, 3)
+    sigma = np.zeros(len(cup.depth_m))
+    sigma[:2] = 8e6, 2e6
+    cup.add_creep(np.where(np.arange(len(sigma)) == 0, law.strain(m, 8e6, 1e5) * t, 0.0))
+    e0 = cup.creep_depth_m[0] / t
+    want = float(law.interval_s(m, e0, 8e6, 0.8 * 8e6 / _oedometric(m))) / 1e6
+    fresh = float(law.interval_s(m, 0.0, 2e6, 0.8 * 2e6 / _oedometric(m))) / 1e6
+    assert fresh < 0.5 * want                     # the test discriminates
+    assert creep.interval_Mc(cup, sigma) == approx_rel(want, 1e-9)
+
+
+def _res(name, wear, creep, vol_mc):
+    years = np.array([0.0, 0.25, 10.0])
+    p = Projection(years, np.add(wear, creep), np.asarray(wear), np.asarray(creep), 0.25, 2.24e6)
+    s = {"volumetric_wear_total_mm3_per_Mc": vol_mc, "mc_predicted": 0.5}
+    r = CoupleResult(name, s, p, 1.0)
+    r.figures = couple_figures(s, p)
+    return r
+
+
+def test_couple_figures_closed_form():
+    f = _res("x", [0.0, 0.1, 0.9], [0.0, 0.3, 0.5], 2.0).figures
+    assert f["bedding_in_mm"] == approx_rel(0.4, 1e-12)
+    assert f["penetration_10yr_mm"] == approx_rel(1.4, 1e-12)
+    assert f["steady_mm_per_year"] == approx_rel(1.0 / 9.75, 1e-12)
+    assert f["linear_um_per_year"] == approx_rel(0.8 / 9.75 * 1e3, 1e-12)    # wear only
+    assert f["volume_mm3_per_year"] == approx_rel(2.0 * 2.24, 1e-12)        # 2.24 Mc/yr
+    assert f["volume_mm3_per_Mc"] == approx_rel(2.0, 1e-12)
+
+
+def test_band_edges_and_ties():
+    """A zero-wear CoC sits on its band's lower edge (inclusive); equal bedding-in is no
+    'conventional > HXLPE'."""
+    z = [0.0, 0.0, 0.0]
+    res = {"coc-alumina": _res("coc-alumina", z, z, 0.0),
+           "mop-uhmwpe": _res("mop-uhmwpe", [0, 0.1, 0.5], [0, 0.2, 0.3], 30.0),
+           "mop-xlpe": _res("mop-xlpe", [0, 0.1, 0.2], [0, 0.2, 0.25], 4.0)}
+    by = {r.comparison: r for r in comparison_rows(res)}
+    assert by["alumina CoC: volumetric wear rate"].passed
+    assert not by["bedding-in: conventional > HXLPE"].passed
+
+
+def test_clinical_table_holds_the_cited_numbers():
+    got = {c.label: (c.measured, c.band) for c in CLINICAL}
+    assert got["conventional PE, CoCr head: penetration at 10 years"] == (0.96, None)
+    assert got["conventional PE, alumina head: penetration at 10 years"] == (0.42, None)
+    assert got["MoM: linear wear rate"] == (None, (1.6, 7.5))
+    assert got["HXLPE: proximal penetration rate"] == (None, (0.0, 0.06))
+    assert got["conventional PE, CoCr: bedding-in (3 months)"] == (0.39, None)
+    assert got["HXLPE, CoCr: steady rate (3 months-10 years)"] == (0.02, None)
+
+
+def test_only_polyethylene_liners_simulate_clinical_years():
+    pe = {n for n in VALIDATE_COUPLES if _is_polyethylene(n)}
+    assert pe == {"mop-uhmwpe", "mop-xlpe", "cop-uhmwpe", "cop-xlpe"}

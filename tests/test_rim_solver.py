@@ -12,9 +12,12 @@ import pytest
 from hipdyn.contact.halfspace import HalfSpaceSolver, love_kernel
 from hipdyn.contact.rim import ON_EDGE, CupRim, edge_curvatures, rim_contact
 from hipdyn.contact.rim_solver import (
+    FIT_LOADS_N,
+    REFERENCE_SEPARATION_M,
     RimBand,
     RimSolver,
     edge_angle,
+    fit_rim_law,
     head_at_separation,
     head_on_edge,
     hertz_ellipse,
@@ -341,3 +344,54 @@ def test_the_rim_law_is_stored_and_read_back(tmp_path, monkeypatch):
     files[0].write_text("{not json")
     assert rs._cached_law.__wrapped__(*inputs) == fitted
     assert rs._cached_law.__wrapped__(*inputs[:-1], 5e-4) != fitted
+
+
+
+# ---- surviving mutants of 2026-12-24: the circle branch, the band's load weights, its
+# truncation flag, the fitted law's error ----
+
+def test_hertz_ellipse_exact_circle_branch():
+    """A == B exactly (the circular branch): a = (3FR/4E*)^(1/3), δ = a²/R, R = 1/(2A)."""
+    f, r = 1000.0, 0.014
+    a = (3 * f * r / (4 * ESTAR)) ** (1 / 3)
+    h = hertz_ellipse(0.5 / r, 0.5 / r, f, ESTAR)
+    assert h.a_m == pytest.approx(a, rel=1e-12, abs=0) and h.b_m == h.a_m
+    assert h.approach_m == pytest.approx(a * a / r, rel=1e-12, abs=0)
+    assert h.p0_Pa == pytest.approx(3 * f / (2 * math.pi * a * a), rel=1e-12, abs=0)
+
+
+def test_band_load_weights_are_the_parallel_circle_ratio():
+    """Rays from a far centre are parallel (cos = 1 to ~1e-12): the weight of a cell is its
+    true area over dx dy, ρ(s)/ρ₀, ρ the cell centre's distance from the axis."""
+    rim = CupRim(AXIS, RC, HALF, 1e-3)
+    w = meridian_of(rim, np.array([1.0, 0.0, 0.0]))
+    band = RimBand(rim, w, 0.5e-3, 2e-3, 0.6e-3, nx=33, ny=24)
+    pts = band.points()
+    centre_pt = pts[16].mean(axis=0)
+    n_out = centre_pt - (centre_pt @ AXIS) * AXIS
+    far = centre_pt - 1e3 * n_out / np.linalg.norm(n_out)
+    rho = np.linalg.norm(pts - (pts @ AXIS)[..., None] * AXIS, axis=-1)
+    c = RimBand(rim, w, 0.5e-3, 1e-9, 1e-9, nx=1, ny=1).points()[0, 0]
+    rho0 = np.linalg.norm(c - (c @ AXIS) * AXIS)
+    assert np.ptp(rho) > 1e-2 * rho0                    # the ratio varies across the band
+    np.testing.assert_allclose(band.load_weights(far), rho / rho0, rtol=1e-9, atol=0)
+
+
+def test_truncated_flags_the_ends_along_the_rim_only():
+    rim = CupRim(AXIS, RC, HALF, 1e-3)
+    solver = RimSolver(rim, RH, ESTAR)
+    e = head_at_separation(rim, RH, 0.5e-3, meridian_of(rim, np.zeros(3)))
+    free = solver.solve(e, 1000.0)
+    assert not free.truncated
+    hl, hw = free.band.half_length_m, free.band.half_width_m
+    assert solver.solve(e, 1000.0, window=(0.3 * hl, 3.0 * hw)).truncated
+    assert not solver.solve(e, 1000.0, window=(3.0 * hl, 0.3 * hw)).truncated
+
+
+def test_rim_law_fit_error_is_the_largest_misfit():
+    rim = CupRim(AXIS, RC, HALF, 1e-3)
+    solver = RimSolver(rim, RH, ESTAR)
+    law = fit_rim_law(solver)
+    e = head_at_separation(rim, RH, REFERENCE_SEPARATION_M, meridian_of(rim, np.zeros(3)))
+    mis = [abs(law.force(solver.solve(e, f).solution.approach_m) / f - 1) for f in FIT_LOADS_N]
+    assert law.fit_error == pytest.approx(max(mis), rel=1e-6, abs=0)
