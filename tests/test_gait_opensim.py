@@ -198,3 +198,71 @@ def test_core_peak_contact_force_matches_the_file(subject01):
     sim.run_cycle()
     r = sim.run_cycle()
     assert r.stats["peak_contact_force_N"] / subject01.peak_force_N() == pytest.approx(1, abs=0.02)
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# proposed additions to tests/test_gait_opensim.py (uses its imports: np, pytest, Rotation,
+# read_opensim_trial, write_storage)
+
+
+def test_indegrees_true_means_degrees(tmp_path):
+    """OpenSim writes inDegrees=yes, but 'true' is accepted as well and must mean degrees."""
+    t = np.linspace(0.0, 1.0, 51)
+    flex = 30.0 * np.sin(2 * np.pi * t)
+    rows = "".join(f"{a:.6f}\t{b:.6f}\t2.0\t-4.0\n" for a, b in zip(t, flex, strict=True))
+    path = tmp_path / "true.mot"
+    path.write_text("ik\nversion=1\nnRows=51\nnColumns=4\ninDegrees=true\nendheader\n"
+                    "time\thip_flexion_r\thip_adduction_r\thip_rotation_r\n" + rows)
+    trial = read_opensim_trial(path)
+    want = np.deg2rad(np.column_stack([flex, np.full_like(t, 2.0), np.full_like(t, -4.0)]))
+    assert np.allclose(trial.angles_rad, want, rtol=0, atol=1e-8)
+
+
+def test_forces_on_another_time_base_with_the_same_row_count_are_resampled(tmp_path):
+    """A JointReaction file with as many rows as the angles file but other times
+    (here 50 Hz over -0.5…1.5 s against 100 Hz over 0…1 s) is interpolated onto the
+    angle times, not taken row by row."""
+    t_ang = np.linspace(0.0, 1.0, 101)
+    ang = write_storage(tmp_path / "a.mot",
+                        ["time", "hip_flexion_r", "hip_adduction_r", "hip_rotation_r"],
+                        np.column_stack([t_ang, 20 * np.sin(2 * np.pi * t_ang),
+                                         0 * t_ang + 3, 0 * t_ang - 5]), in_degrees=True)
+    t_frc = np.linspace(-0.5, 1.5, 101)
+    slope, offset = np.array([100.0, -800.0, 50.0]), np.array([-300.0, -1500.0, 200.0])
+    frc = write_storage(tmp_path / "f.sto",
+                        ["time", *(f"hip_r_on_femur_r_in_femur_r_f{a}" for a in "xyz")],
+                        np.column_stack([t_frc, offset + np.outer(t_frc, slope)]),
+                        in_degrees=False)
+    trial = read_opensim_trial(ang, frc)
+    assert np.allclose(trial.time_s, t_ang, rtol=0, atol=1e-12)
+    # a linear force: the cubic spline reproduces it exactly at the angle times
+    assert np.allclose(trial.force_N, offset + np.outer(t_ang, slope), rtol=0, atol=1e-6)
+
+
+def test_left_hip_ground_frame_equals_its_pelvis_frame(tmp_path):
+    """The same left-hip force given in the ground frame (with the pelvis orientation in
+    the coordinates file) and in the pelvis frame reads back identical: rotate into the
+    pelvis frame first, mirror into hipdyn's right-hip frame after."""
+    t = np.linspace(0.0, 1.0, 101)
+    pelvis_deg = np.array([10.0, 6.0, 25.0])              # tilt, list, rotation: constant
+    ang = write_storage(tmp_path / "left.mot",
+                        ["time", "pelvis_tilt", "pelvis_list", "pelvis_rotation",
+                         "hip_flexion_l", "hip_adduction_l", "hip_rotation_l"],
+                        np.column_stack([t, *(0 * t + p for p in pelvis_deg),
+                                         20 * np.sin(2 * np.pi * t), 0 * t + 3, 0 * t - 5]),
+                        in_degrees=True)
+    f_pelvis = np.column_stack([-300 + 100 * np.sin(2 * np.pi * t),
+                                -1500 - 500 * np.cos(2 * np.pi * t), -200 + 0 * t])
+    f_ground = Rotation.from_euler("ZXY", np.deg2rad(pelvis_deg)).apply(f_pelvis)
+
+    def forces(name, frame, f):
+        return write_storage(tmp_path / name, ["time", *(f"hip_l_on_femur_l_in_{frame}_f{a}"
+                                                         for a in "xyz")],
+                             np.column_stack([t, f]), in_degrees=False)
+
+    in_pelvis = read_opensim_trial(ang, forces("p.sto", "pelvis", f_pelvis), side="l")
+    in_ground = read_opensim_trial(ang, forces("g.sto", "ground", f_ground), side="l")
+    assert in_pelvis.force_frame == in_ground.force_frame == "pelvis"
+    assert np.allclose(in_pelvis.force_N, f_pelvis * [1, 1, -1], rtol=0, atol=1e-6)
+    assert np.allclose(in_ground.force_N, in_pelvis.force_N, rtol=0, atol=1e-6)

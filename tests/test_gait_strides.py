@@ -21,7 +21,7 @@ from hipdyn.gait.options import (
 )
 from hipdyn.gait.seam import SPLINE_TOLERANCE, close_seam
 from hipdyn.gait.show import gait_show
-from hipdyn.gait.strides import find_strides, flexion_maxima
+from hipdyn.gait.strides import find_strides, flexion_maxima, grf_events
 from hipdyn.params import case_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -391,3 +391,75 @@ def test_walking_strides_from_flexion_with_noise(spec):
     assert np.max(np.abs(strides.durations_s - period)) < 0.003 * period
     mean, _, _ = strides.mean_cycle()
     assert mean.peak_force_N() == pytest.approx(cycle.peak_force_N(), rel=2e-3, abs=0)
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# proposed additions to tests/test_gait_strides.py (uses its imports and helpers: np, pytest,
+# GaitError, GaitTrial, write_storage, find_strides, synthetic_trial, running, RUN_DURATIONS)
+
+
+def _write_grf(path, columns):
+    """A 1 kHz GRF .mot; ``columns`` maps a label to (heel-strike times [s], dip): stance
+    pulses of 0.6 s and 800 N starting at the strikes; with ``dip`` the force falls back
+    below 20 N for 10 ms, 30 ms after each strike (force-plate noise: a second crossing)."""
+    t = np.arange(0.0, 4.0, 1e-3)
+    data = [t]
+    for strikes, dip in columns.values():
+        f = np.zeros_like(t)
+        for s in strikes:
+            u = (t - s) / 0.6
+            f += np.where((u > 0) & (u < 1), 800.0 * np.sin(np.pi * np.clip(u, 0, 1)) ** 0.5, 0.0)
+            if dip:
+                f[(t > s + 0.03) & (t < s + 0.04)] = 5.0
+        data.append(f)
+    write_storage(path, ["time", *columns], np.column_stack(data), in_degrees=False)
+    return str(path)
+
+
+def test_grf_crossings_closer_than_a_stride_are_dropped(tmp_path):
+    path = _write_grf(tmp_path / "grf.mot", {"ground_force_vy": ([0.5, 1.6, 2.7], True)})
+    events, _ = grf_events(path, "r")
+    assert events.size == 3
+    assert np.allclose(events, [0.5, 1.6, 2.7], rtol=0, atol=2e-3)
+
+
+def test_grf_side_named_columns_pick_the_foot(tmp_path):
+    path = _write_grf(tmp_path / "grf.mot", {"ground_force_r_vy": ([0.5, 1.6, 2.7], False),
+                                             "ground_force_l_vy": ([1.05, 2.15, 3.25], False)})
+    right, how = grf_events(path, "r")
+    left, _ = grf_events(path, "l")
+    assert "ground_force_r_vy" in how
+    assert np.allclose(right, [0.5, 1.6, 2.7], rtol=0, atol=2e-3)
+    assert np.allclose(left, [1.05, 2.15, 3.25], rtol=0, atol=2e-3)
+
+
+def test_events_on_the_first_and_last_sample_bound_strides():
+    trial, _ = synthetic_trial([1.0, 1.0])
+    a, b = trial.span_s
+    strides = find_strides(trial, events=(np.array([a, 0.5 * (a + b), b]), "given", "test"))
+    assert len(strides) == 2
+    assert np.allclose(strides.events_s, [a, 0.5 * (a + b), b], rtol=0, atol=1e-12)
+
+
+def test_mean_cycle_reports_the_mean_end_mismatch():
+    """A force that drifts by 50 N/s: every stride ends 50 N/s × its duration above its
+    start, and the mean cycle's reported mismatch is the mean of that."""
+    trial, _ = synthetic_trial([1.0, 1.1, 0.9, 1.05], rate=500.0)
+    force = trial.force_N.copy()
+    force[:, 0] += 50.0 * trial.time_s
+    trial = GaitTrial(trial.time_s, trial.angles_rad, force, "femur", "drifting")
+    strides = find_strides(trial)
+    _, blend, _ = strides.mean_cycle()
+    assert blend.mismatch[3] == pytest.approx(50.0 * np.mean(strides.durations_s), rel=0, abs=3.0)
+    assert abs(blend.mismatch[4]) < 3.0 and abs(blend.mismatch[5]) < 3.0       # no drift
+
+
+def test_stride_sd_is_the_sample_sd_and_grid_the_mean_stride(running):
+    trial = running[0]
+    strides = find_strides(trial)
+    cycle, _, sd = strides.mean_cycle()
+    n = round(float(np.mean(strides.durations_s)) / 0.005)         # 200 Hz samples per stride
+    assert cycle.time_s.size == n == sd.shape[0]
+    stack = strides.ensemble(n)
+    assert np.allclose(sd, stack.std(axis=0, ddof=1), rtol=1e-12, atol=0)

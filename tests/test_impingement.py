@@ -246,3 +246,87 @@ def test_warm_bisection_reads_the_contact_flag_at_zero_turn():
             warm = scene.clearance_deg(pose, guess)
             assert warm[1] is inside, guess
             assert abs(warm[0] - cold[0]) <= imp.TOLERANCE_DEG
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# proposed additions to tests/test_impingement.py (uses its imports and helpers: math, np,
+# pytest, Rotation, Geometry, neck_rim_clearance, urdf_neck, opening_axis, _neck_axis,
+# _motion, NECK_RADIUS_M, iso_gait)
+
+NECK_VISUAL = ('<visual name="neck"><origin xyz="-0.00214879 -0.01237437 0.01218637" '
+               'rpy="0.79305228 -0.12309846 -0.0515956"/><geometry><cylinder radius="0.006" '
+               'length="0.035"/></geometry></visual>')
+STEM_VISUAL = ('<visual name="neck"><origin xyz="0 -0.07 0" rpy="1.5707963267948966 0 0"/>'
+               '<geometry><cylinder radius="0.006" length="0.12"/></geometry></visual>')
+
+
+def _urdf(path, *visuals):
+    path.write_text('<robot name="x"><link name="femur">' + "".join(visuals) + "</link></robot>")
+    return path
+
+
+def test_urdf_rpy_is_fixed_axis_roll_pitch_yaw(tmp_path):
+    """URDF rpy = roll about x, then pitch about y, then yaw about z, all fixed axes:
+    R = Rz(yaw) Ry(pitch) Rx(roll); the cylinder axis is R's third column."""
+    roll, pitch, yaw = 0.3, 0.2, 0.5
+    path = _urdf(tmp_path / "hip.urdf", f'<visual name="neck"><origin xyz="0 0 0.02" '
+                 f'rpy="{roll} {pitch} {yaw}"/><geometry><cylinder radius="0.006" '
+                 'length="0.035"/></geometry></visual>')
+    (neck,) = urdf_neck(path)
+    c, s = math.cos, math.sin
+    rx = np.array([[1, 0, 0], [0, c(roll), -s(roll)], [0, s(roll), c(roll)]])
+    ry = np.array([[c(pitch), 0, s(pitch)], [0, 1, 0], [-s(pitch), 0, c(pitch)]])
+    rz = np.array([[c(yaw), -s(yaw), 0], [s(yaw), c(yaw), 0], [0, 0, 1]])
+    assert np.allclose(neck.rotation, rz @ ry @ rx, rtol=0, atol=1e-12)
+    assert np.allclose(neck.axis, (rz @ ry @ rx)[:, 2], rtol=0, atol=1e-12)
+
+
+def test_two_cylinders_give_the_least_clearance_and_either_contact(tmp_path):
+    """With two neck cylinders the clearance is the smaller of the two and the pose
+    impinges when either does."""
+    motion = _motion([110.0, 0.0, 30.0], n=40)
+    both = neck_rim_clearance(motion, Geometry(), samples=40,
+                              urdf=_urdf(tmp_path / "both.urdf", NECK_VISUAL, STEM_VISUAL))
+    neck = neck_rim_clearance(motion, Geometry(), samples=40,
+                              urdf=_urdf(tmp_path / "neck.urdf", NECK_VISUAL))
+    stem = neck_rim_clearance(motion, Geometry(), samples=40,
+                              urdf=_urdf(tmp_path / "stem.urdf", STEM_VISUAL))
+    assert (neck.impinging != stem.impinging).any()     # the case the rule decides
+    assert not np.allclose(neck.clearance_deg, stem.clearance_deg, rtol=0, atol=1.0)
+    assert np.allclose(both.clearance_deg, np.minimum(neck.clearance_deg, stem.clearance_deg),
+                       rtol=0, atol=0.02)
+    assert np.array_equal(both.impinging, neck.impinging | stem.impinging)
+
+
+def test_min_distance_is_the_closed_form_in_mm(iso_gait):
+    """Hemispherical cup: the rim's inner edge is the circle of radius R_cup in the plane of
+    the opening, so at the instant of least clearance the neck-rim distance is
+    R_cup sin(90° − ∠(neck, opening)) − r_neck (the foot of the perpendicular lies on the
+    neck, R_cup cos(...) < its 35 mm)."""
+    g = Geometry(bearing_arc_deg=180.0)
+    r = neck_rim_clearance(iso_gait, g, samples=50)
+    assert not r.impinging.any()
+    k = int(np.argmin(r.clearance_deg))
+    o = opening_axis(g.cup_inclination_deg, g.cup_anteversion_deg, g.cup_angle_convention)
+    d = iso_gait.rotation(r.time_s[k : k + 1]).apply(_neck_axis())[0]
+    between = math.acos(float(np.clip(d @ o, -1.0, 1.0)))
+    expected_mm = 1e3 * (g.cup_radius_m * math.sin(math.pi / 2 - between) - NECK_RADIUS_M)
+    assert 3.0 < expected_mm < 10.0
+    assert r.min_distance_mm == pytest.approx(expected_mm, rel=0, abs=0.01)
+
+
+def test_instants_are_uniform_over_one_period(iso_gait):
+    """samples instants i·P/samples: t = 0 is not sampled twice (as t = P)."""
+    r = neck_rim_clearance(iso_gait, Geometry(), samples=20)
+    assert np.allclose(r.time_s, np.arange(20) * iso_gait.period_s / 20, rtol=0, atol=1e-12)
+
+
+def test_phase_of_min_for_given_rotations():
+    """Given rotations are instants 0, 1, ... of a period of len(rotations): the deep
+    flexion with internal rotation (index 2 of 4) is the least clearance, at 50 %."""
+    rots = Rotation.from_euler("ZXY", np.radians([[0, 0, 0], [60, 0, 20], [100, -5, 25],
+                                                  [-18, 7, -10]]))
+    r = neck_rim_clearance(None, Geometry(), rotations=rots)
+    assert int(np.argmin(r.clearance_deg)) == 2
+    assert r.phase_of_min == pytest.approx(50.0, rel=0, abs=1e-9)

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from hipdyn.errors import CaseError, GaitError
 from hipdyn.gait import load_gait
-from hipdyn.protocol import load_protocol, protocol_from_dict, run_protocol
+from hipdyn.protocol import load_protocol, penetration_keys, protocol_from_dict, run_protocol
 from hipdyn.runner import run_case
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -179,3 +180,58 @@ def test_hipdyn_run_takes_a_protocol_file(tmp_path):
                           cwd=ROOT)
     assert view.returncode == 2 and "activity protocol" in view.stderr
     assert str(tmp_path / "out" / "walk") in view.stderr
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# proposed additions to tests/test_protocol.py (uses its imports and helpers: Path, pytest,
+# _proto, run_protocol)
+
+
+def test_penetration_keys_report_years_and_last_year_rate():
+    """Two years of use: the report years 0.25, 1 and 2 (the horizon itself) are given,
+    linear between the protocol's points; the rate is that of the last year."""
+    years = [0.0, 0.5, 1.0, 1.5, 2.0]
+    pen = [0.0, 0.2, 0.3, 0.35, 0.4]
+    track = [{"years": y, "penetration_mm": p, "penetration_wear_mm": 0.25 * p,
+              "penetration_creep_mm": 0.75 * p} for y, p in zip(years, pen, strict=True)]
+    out = penetration_keys(track, 2.0)
+    assert out["penetration_mm"] == pytest.approx(0.4, rel=1e-12, abs=0)
+    assert out["penetration_mm_0.25yr"] == pytest.approx(0.1, rel=1e-12, abs=0)
+    assert out["penetration_mm_1yr"] == pytest.approx(0.3, rel=1e-12, abs=0)
+    assert out["penetration_mm_2yr"] == pytest.approx(0.4, rel=1e-12, abs=0)
+    assert out["penetration_creep_mm_2yr"] == pytest.approx(0.3, rel=1e-12, abs=0)
+    assert "penetration_mm_5yr" not in out
+    # (0.4 − 0.3) mm over the last year, not over the whole horizon
+    assert out["penetration_rate_mm_per_year"] == pytest.approx(0.1, rel=1e-12, abs=0)
+
+
+@pytest.mark.slow
+def test_two_year_totals_are_per_year_and_per_surface(tmp_path):
+    """Over two years: per-year linear wear is the surfaces' largest depth over the years,
+    the per-Mc rate counts the cycles of all years, and each activity's head and cup
+    shares add up to the surfaces' totals."""
+    proto = _proto([{"name": "iso", "gait": "iso14242-1", "cycles_per_year": 0.2e6}],
+                   years=2, updates_per_year=1)
+    s = run_protocol(proto, tmp_path / "p")
+    depth = {}
+    for surf in ("head", "cup"):
+        with np.load(tmp_path / "p" / f"wear_{surf}.npz") as z:
+            depth[surf] = float(z["depth_m"].max(initial=0.0))
+    assert depth["cup"] > 0
+    for surf in ("head", "cup"):
+        assert s[f"linear_wear_{surf}_um_per_year"] == pytest.approx(
+            depth[surf] * 1e6 / 2, rel=1e-9, abs=1e-15)
+    total_mm3 = s["volumetric_wear_total_mm3"]
+    assert total_mm3 > 0
+    assert s["volumetric_wear_total_mm3_per_Mc"] == pytest.approx(
+        total_mm3 / (0.2 * 2), rel=1e-9, abs=0)
+    iso = s["activities"]["iso"]
+    assert iso["volumetric_wear_total_mm3_per_Mc"] == pytest.approx(
+        total_mm3 / (0.2 * 2), rel=1e-9, abs=0)
+    for part in ("head", "cup"):
+        assert iso[f"volumetric_wear_{part}_mm3_per_year"] == pytest.approx(
+            s[f"volumetric_wear_{part}_mm3_per_year"], rel=1e-9, abs=1e-15)
+    # the parts differ (here by ~0.05 %), so a swap of head and cup shows above
+    head, cup = s["volumetric_wear_head_mm3_per_year"], s["volumetric_wear_cup_mm3_per_year"]
+    assert abs(head - cup) > 1e-6 * cup
