@@ -10,7 +10,7 @@ import pytest
 from hipdyn.errors import CaseError
 from hipdyn.params import Case
 from hipdyn.wear.deposit import deposit as _deposit
-from hipdyn.wear.laws import WEAR_LAWS, CrossShear, cross_shear_ratio
+from hipdyn.wear.laws import WEAR_LAWS, CrossShear, cross_shear_ratio, stability_factor
 from hipdyn.wear.solved import CycleKinematics, SolvedWear
 from hipdyn.wear.surface import surfaces_for
 
@@ -179,3 +179,21 @@ def test_cross_shear_of_the_nodes_that_slid_is_the_whole_batchs_bit_for_bit():
     cs = cross_shear_ratio(tensors)
     assert np.array_equal(cs, full)
     assert np.all(cs[~tensors.any(axis=1)] == 0.0) and np.any(cs > 0.0)
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+def test_cross_shear_feedback_factor_is_the_saturated_one():
+    """The update-stability bound sees the largest k(CS) a node can reach, the factor at
+    CS_sat: k (ε + (1 − ε) CS_sat/CS_ref), not k itself (the factor at CS_ref)."""
+    m = Case().replace(material={"couple": "mop-uhmwpe", "cup_wear_law": "cross-shear"},
+                       wear={"pressure": "solved"}).material
+    k = m.cup_wear_factor_m2_per_N                              # ~1e-16 m²/N
+    eps, ref, sat = (m.cross_shear_floor_fraction, m.cross_shear_reference_ratio,
+                     m.cross_shear_saturation_ratio)
+    assert sat > ref, "the default calibration saturates above the reference"
+    expected = k * (eps + (1.0 - eps) * sat / ref)
+    assert WEAR_LAWS["cross-shear"].equivalent_factor(m, "cup") == pytest.approx(
+        expected, rel=1e-12, abs=0)
+    head = WEAR_LAWS[m.head_wear_law].equivalent_factor(m, "head")
+    assert stability_factor(m) == pytest.approx(max(expected, head), rel=1e-12, abs=0)

@@ -24,6 +24,12 @@ from hipdyn.contact.laws import (
     stick_from_case,
 )
 from hipdyn.contact.stick import spring_extension, update_anchors
+from hipdyn.lubrication import (
+    composite_roughness_m,
+    effective_modulus_Pa,
+    equivalent_radius_m,
+    min_film_thickness_m,
+)
 from hipdyn.params import Case
 from hipdyn.simulate import Simulation
 
@@ -195,3 +201,49 @@ def test_elastic_and_regularised_stick_slide_alike(iso_gait):
                                                             rel=5e-3, abs=0)
     assert e.counters["rhs_evaluations"] <= 1.05 * r.counters["rhs_evaluations"]
     assert math.isfinite(e.stats["peak_friction_force_N"])
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# reuses DELTA, _anchor and _contact of tests/test_stick.py
+
+
+@pytest.mark.parametrize("omega", [0.0, 1.64])  # at rest (λ = 0); spinning: mixed film
+def test_lubricated_cap_is_the_unregularised_film_coefficient(iso_gait, omega):
+    """The elastic stick caps its spring at the *sliding* µ(λ) F_N of the lubricated law,
+    not at the regularised µ tanh(v/v_ε), which vanishes with the slip: a stuck contact
+    (slip 0, the head centre's velocity cancelling the spin) holds µ(λ(u, F_N)) F_N."""
+    case = Case().replace(friction={"law": "lubricated"},
+                          contact={"tangential_damping_ratio": 0.0})
+    assert isinstance(stick_from_case(case), ElasticStick)
+    sim = Simulation(case, iso_gait, compile_now=False)
+    s = sim.scratch
+    s.rotation[:] = np.eye(3)
+    s.omega_rad_per_s[:] = [0.0, 0.0, omega]
+    sim.memory["in_contact"] = True
+    sim.memory["impact_velocity_m_per_s"] = 1.0
+    n = np.array([0.0, 1.0, 0.0])
+    rh = case.geometry.head_radius_m
+    spin = np.cross(s.omega_rad_per_s, rh * n)      # contact-point speed of the spin
+    y = np.r_[n * (case.geometry.radial_clearance_m + DELTA), -spin]   # slip 0
+    z = np.array([2e-6, 0.0, 1e-6])                 # far beyond the cap
+    _anchor(sim, case, y, n, z)
+    force, st = _contact(sim, y)
+    fn = float(st["normal_force_N"])
+    assert float(st["slip_speed_m_per_s"]) == pytest.approx(0.0, abs=1e-15)
+    # closed form of the film law: λ = h_min/σ (Hamrock–Dowson), C¹ step from λ_b to λ_f
+    u = 0.5 * rh * abs(omega)
+    lub, f = case.lubrication, case.friction
+    lam = 0.0
+    if u > 0:
+        lam = float(min_film_thickness_m(fn, u, lub.viscosity_Pa_s, equivalent_radius_m(case),
+                                         effective_modulus_Pa(case))
+                    / composite_roughness_m(case))
+    x = min(max((lam - lub.boundary_lambda) / (lub.full_film_lambda - lub.boundary_lambda),
+                0.0), 1.0)
+    mu = f.boundary_coefficient + (f.full_film_coefficient - f.boundary_coefficient) * (
+        3 * x**2 - 2 * x**3)
+    if omega > 0:
+        assert f.full_film_coefficient < mu < f.boundary_coefficient, "mixed film covered"
+    assert float(st["friction_limit_N"]) == pytest.approx(mu * fn, rel=1e-9, abs=0)
+    assert np.linalg.norm(force) == pytest.approx(mu * fn, rel=1e-9, abs=0)

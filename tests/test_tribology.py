@@ -9,6 +9,7 @@ import pandas as pd
 import pytest
 
 from hipdyn.cli import main
+from hipdyn.contact.law_kernels import viscous_damping_coefficient
 from hipdyn.contact.laws import (
     DAMPING,
     FrictionLaw,
@@ -371,3 +372,17 @@ def test_vibration_band_starts_at_the_cutoff_and_defaults_to_300_hz():
     s = vibration_summary(frame)
     assert CUTOFF_HZ == 300.0 and s["vibration_cutoff_Hz"] == 300.0
     assert s["vibration_rms_um"] < 1e-9
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+@pytest.mark.parametrize("n", [1.0, 1.5, 2.3])
+def test_viscous_coefficient_uses_the_elastic_laws_exponent(n):
+    """c = 2ζ√(m · n F_el/δ) with the elastic law's own exponent n (the foundation's and
+    the rim law's, not Hertz's 1.5), the default n = 1.5 for Hertz."""
+    scale = 2 * 0.2 * math.sqrt(0.45)             # 2ζ√m [√kg]
+    f_el, d = 2500.0, 3e-6                         # [N], [m]: c ≈ 1e4 N·s/m
+    assert viscous_damping_coefficient(scale, f_el, d, n) == pytest.approx(
+        scale * math.sqrt(n * f_el / d), rel=1e-12, abs=0)
+    assert viscous_damping_coefficient(scale, f_el, d) == pytest.approx(
+        scale * math.sqrt(1.5 * f_el / d), rel=1e-12, abs=0)
