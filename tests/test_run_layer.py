@@ -14,7 +14,15 @@ import pandas as pd
 import pytest
 
 from hipdyn.checkpoint import RunState, checkpoint_arrays, read_checkpoint, restore_state
-from hipdyn.metrics import RunOutcome, edge_loading, history_row, run_figures, track_metrics
+from hipdyn.mesh import cup_axis
+from hipdyn.metrics import (
+    RunOutcome,
+    edge_loading,
+    history_row,
+    run_figures,
+    track_metrics,
+    wear_totals,
+)
 from hipdyn.params import Case
 from hipdyn.resultdir import write_npz_atomic
 from hipdyn.simulate import CycleResult
@@ -299,3 +307,149 @@ def test_edge_loading_fraction_is_the_union_of_rim_rows_and_patch_over_rim():
     out, _ = tracks(o, {"rim_contact_time_fraction": 0.9})
     assert out["edge_loading_time_fraction"] == 0.9
     assert "edge_loading_frame_fraction" not in out
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# Proposed additions to tests/test_run_layer.py (uses its _Surface, _cycle, _Gait, _case,
+# RunOutcome, run_figures, history_row, track_metrics, Step, RunState, Case, np, pd, pytest).
+
+
+_TOTALS = {"rhs_evaluations": 30, "steps_accepted": 15, "steps_rejected": 3,
+           "wall_time_s": 1.5, "simulated_time_s": 3.0, "cycles_simulated": 3}
+
+
+def test_run_figures_peaks_are_the_largest_cycles_not_the_last():
+    """Cycles in falling order: every peak is the first (largest) cycle's, in its unit."""
+    cycles = [_cycle(k) for k in (2, 1, 0)]
+    outcome = RunOutcome(_case(), _Gait(), _Surface(4), _Surface(4), [], _TOTALS, cycles,
+                         None, 0.0, 1)
+    fig, _ = run_figures(outcome, {})
+    assert fig["max_penetration_um"] == pytest.approx(3.0, rel=1e-12, abs=0)
+    assert fig["peak_friction_force_N"] == pytest.approx(20.0, rel=1e-12, abs=0)
+    assert fig["peak_contact_force_N"] == pytest.approx(1002.0, rel=1e-12, abs=0)
+    assert fig["peak_contact_pressure_MPa"] == pytest.approx(300.0, rel=1e-12, abs=0)
+    assert fig["max_slip_speed_mm_s"] == pytest.approx(20.0, rel=1e-12, abs=0)  # 0.02 m/s
+    assert fig["contact_events_last_cycle"] == 0
+
+
+def test_run_figures_solved_pressure_is_the_largest_over_the_updates():
+    cycles = [_cycle(k) for k in range(3)]
+    history = [{"solved_peak_pressure_MPa": p} for p in (120.0, math.nan, 150.0, 130.0)]
+    solved = Case().replace(wear={"pressure": "solved"})
+    fig, _ = run_figures(RunOutcome(solved, _Gait(), _Surface(4), _Surface(4), history,
+                                    _TOTALS, cycles, None, 0.0, 1), {})
+    assert fig["peak_contact_pressure_MPa"] == pytest.approx(150.0, rel=1e-12, abs=0)
+    # no solved pressure in the rows: the kernel's per-cycle peak stands
+    nothing = [{"solved_peak_pressure_MPa": math.nan}]
+    fig, _ = run_figures(RunOutcome(solved, _Gait(), _Surface(4), _Surface(4), nothing,
+                                    _TOTALS, cycles, None, 0.0, 1), {})
+    assert fig["peak_contact_pressure_MPa"] == pytest.approx(300.0, rel=1e-12, abs=0)
+
+
+def _worn(linear_m: float, volume_m3: float) -> _Surface:
+    s = _Surface(4)
+    s.linear_m, s.volume_m3 = linear_m, volume_m3
+    return s
+
+
+def test_wear_totals_units_and_rates_per_mc():
+    """Head 2 µm and 1 mm³, cup 6 µm and 3 mm³ after 2 Mc: every rate and total by hand."""
+    case = _case()
+    head, cup = _worn(2e-6, 1e-9), _worn(6e-6, 3e-9)
+    o = RunOutcome(case, _Gait(), head, cup, [], _TOTALS, [_cycle(0)], None, 2.0, 4)
+    out, warnings = wear_totals(o, {})
+    expected = {
+        "mc_predicted": 2.0, "geometry_updates": 4,
+        "linear_wear_cup_um_per_Mc": 3.0, "linear_wear_head_um_per_Mc": 1.0,
+        "volumetric_wear_cup_mm3_per_Mc": 1.5, "volumetric_wear_head_mm3_per_Mc": 0.5,
+        "volumetric_wear_total_mm3_per_Mc": 2.0,
+        "linear_wear_cup_um": 6.0, "linear_wear_head_um": 2.0,
+        "volumetric_wear_total_mm3": 4.0,
+        # mg per Mc = ρ [kg/m³] × volume per Mc [m³] × 1e6 mg/kg
+        "gravimetric_wear_cup_mg_per_Mc": case.material.cup_density_kg_per_m3 * 1.5e-9 * 1e6,
+        "gravimetric_wear_head_mg_per_Mc": case.material.head_density_kg_per_m3 * 0.5e-9 * 1e6,
+    }
+    for key, value in expected.items():
+        assert out[key] == pytest.approx(value, rel=1e-12, abs=0), key
+    assert warnings == []
+
+
+def test_wear_totals_warns_when_head_plus_cup_depth_exceeds_the_clearance():
+    """30 µm each: neither alone, but their sum (60 µm) passes the 50 µm clearance."""
+    case = _case()
+    assert case.geometry.radial_clearance_m == pytest.approx(50e-6, rel=1e-12, abs=0)
+    o = RunOutcome(case, _Gait(), _worn(30e-6, 1e-9), _worn(30e-6, 1e-9), [], _TOTALS,
+                   [_cycle(0)], None, 1.0, 1)
+    _, warnings = wear_totals(o, {})
+    assert any("exceeds the radial clearance" in w and "60 µm" in w for w in warnings), warnings
+
+
+def test_history_row_cumulative_wear_per_surface():
+    head, cup = _worn(2e-6, 1e-9), _worn(5e-6, 4e-9)
+    st = RunState(update=2, mc_done=0.5, measured=[_cycle(0)])
+    step = Step(np.zeros(4), np.zeros(4), 0.25)
+    row = history_row(Case().material, head, cup, step, st)
+    for key, value in {"linear_wear_head_um": 2.0, "linear_wear_cup_um": 5.0,
+                       "volumetric_wear_head_mm3": 1.0, "volumetric_wear_cup_mm3": 4.0,
+                       "volumetric_wear_total_mm3": 5.0}.items():
+        assert row[key] == pytest.approx(value, rel=1e-12, abs=0), key
+
+
+def _track_frame(phi: np.ndarray, radius_mm: np.ndarray | float = 1.0) -> pd.DataFrame:
+    n = len(phi)
+    u = np.column_stack([np.sin(phi), -np.cos(phi), np.zeros(n)])
+    frame = {"time_s": np.arange(n) * 1e-3, "cycle": np.zeros(n), "rim_contact": np.zeros(n),
+             "contact_radius_mm": np.broadcast_to(radius_mm, (n,)).astype(float)}
+    for s in ("head", "cup"):
+        for i, a in enumerate("xyz"):
+            frame[f"contact_dir_{s}_{a}"] = u[:, i]
+    return pd.DataFrame(frame)
+
+
+def test_track_extent_is_the_largest_angle_from_the_mean_direction():
+    """A swing of ±0.3 rad about a fixed direction: the extent is 0.3 rad (the mean
+    direction is the swing's centre by symmetry), not the mean angle (2/π of it)."""
+    n = 400
+    phi = 0.3 * np.sin(2 * np.pi * np.arange(n) / n)
+    out = track_metrics(_track_frame(phi), Case())
+    for s in ("head", "cup"):
+        assert out[f"track_extent_{s}_deg"] == pytest.approx(np.degrees(0.3), rel=0, abs=1e-3)
+
+
+def test_track_length_averages_out_sample_to_sample_vibration():
+    """The same ±0.3 rad swing (1.2 rad of track) with a ±5 mrad alternation at every 1 ms
+    sample (the aliased kHz vibration): the 10 ms average removes it, so the length stays
+    1.2 R (3.5 % lost at the ends of the 'valid' average); the raw samples would add
+    ~4 rad."""
+    n = 400
+    case = Case()
+    phi = 0.3 * np.sin(2 * np.pi * np.arange(n) / n) + 0.005 * (-1.0) ** np.arange(n)
+    out = track_metrics(_track_frame(phi), case)
+    assert out["track_length_head_mm"] == pytest.approx(
+        1.2 * case.geometry.head_radius_m * 1e3, rel=0.05, abs=0)
+
+
+def test_rim_margin_is_the_smallest_over_the_sphere_rows():
+    """Contact 80° off the cup axis: the margin is half angle − 80° − patch/R, its minimum
+    on the row with the largest patch (0.25 rad); rim-edge rows do not count."""
+    case = Case()
+    g = case.geometry
+    n = 60
+    axis = cup_axis(g.cup_inclination_deg, g.cup_anteversion_deg, g.cup_angle_convention)
+    side = np.cross(axis, [1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    u = np.cos(np.radians(80)) * axis + np.sin(np.radians(80)) * side
+    radius = np.full(n, 0.05 * g.head_radius_m * 1e3)  # 0.05 rad patches ...
+    radius[30] = 0.25 * g.head_radius_m * 1e3           # ... one of 0.25 rad
+    rim = np.zeros(n)
+    rim[:10] = 1.0
+    radius[:10] = 0.5 * g.head_radius_m * 1e3            # rim rows: ignored for the margin
+    frame = {"time_s": np.arange(n) * 1e-3, "cycle": np.zeros(n), "rim_contact": rim,
+             "contact_radius_mm": radius}
+    for s in ("head", "cup"):
+        for i, a in enumerate("xyz"):
+            frame[f"contact_dir_{s}_{a}"] = np.full(n, u[i])
+    out = track_metrics(pd.DataFrame(frame), case)
+    assert out["rim_margin_min_deg"] == pytest.approx(
+        g.cup_half_angle_deg - 80.0 - np.degrees(0.25), rel=0, abs=1e-6)

@@ -22,9 +22,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.stats import norm, spearmanr
 
 from hipdyn.cli import main
-from hipdyn.errors import ResultsError
+from hipdyn.errors import CaseError, ResultsError
 from hipdyn.study import FunctionEvaluator, run_study, study_from_dict
 from hipdyn.study import design as design_module
 from hipdyn.study.analytic import ISHIGAMI_S1, ISHIGAMI_ST, LinearModel, ishigami
@@ -429,3 +430,142 @@ def test_side_files_stay_provably_hipdyns_across_an_interrupted_run(tmp_path):
         run_study(study, tmp_path / "s", evaluator=FileWritingEvaluator(3), plots=False)
     result = run_study(study, tmp_path / "s", evaluator=FileWritingEvaluator(), plots=False)
     assert result.n_reused == 3 and len(list((tmp_path / "s" / "gaits").glob("*.csv"))) == 6
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# Proposed additions to tests/test_study.py (uses its imports: math, np, pytest,
+# FunctionEvaluator, run_study, study_from_dict, design_module, ishigami_study, ishigami,
+# LinearModel, Choice, LogNormal, TruncNormal, Uniform; plus the two imports below).
+
+
+def test_percentiles_closed_form():
+    """0, 1, ..., 100 and two failed samples: p_q = q, mean 50, sample sd √(101·102/12)."""
+    y = np.concatenate([np.arange(101.0), [np.nan, np.inf]])
+    (row,) = design_module.percentiles({"y": y})
+    assert row["output"] == "y" and row["samples"] == 101
+    assert row["mean"] == pytest.approx(50.0, rel=1e-12, abs=0)
+    assert row["sd"] == pytest.approx(math.sqrt(101 * 102 / 12), rel=1e-12, abs=0)
+    assert [k for k in row if k.startswith("p")] == ["p5", "p25", "p50", "p75", "p95"]
+    for q in (5, 25, 50, 75, 95):
+        assert row[f"p{q}"] == pytest.approx(float(q), rel=1e-12, abs=0), q
+
+
+def test_lhs_rank_correlation_is_each_inputs_own_with_its_sign(tmp_path):
+    """spearman_rho of each input is the rank correlation of that input's sampled values
+    with the output (the ppf is monotone, so the same as of its coordinate)."""
+    data = {"design": "lhs", "samples": 256, "seed": 2, "outputs": ["y"],
+            "inputs": {k: {"distribution": "uniform", "lower": 0.0, "upper": 1.0}
+                       for k in ("a", "b", "c")}}
+    study = study_from_dict(data, model="function")
+    model = LinearModel({"a": 1.0, "b": -4.0, "c": 2.0})
+    result = run_study(study, tmp_path / "l", evaluator=FunctionEvaluator(model), plots=False)
+    rho = result.indices.set_index("input")["spearman_rho"]
+    for k in ("a", "b", "c"):
+        expected = spearmanr(result.table[k].to_numpy(dtype=float),
+                             result.table["y"].to_numpy(dtype=float)).statistic
+        assert rho[k] == pytest.approx(expected, rel=1e-12, abs=1e-12), k
+    # exact rank correlations ≈ a_i / √21: 0.22, −0.87, 0.44
+    assert rho["b"] < -0.7 and rho["c"] > 0.2 and abs(rho["b"]) > abs(rho["c"]) > abs(rho["a"])
+
+
+def test_an_analysis_runs_on_exactly_min_blocks():
+    """Two complete samples of three (MIN_BLOCKS = 2) still give indices."""
+    study = study_from_dict({"design": "lhs", "samples": 3, "outputs": ["y"], "inputs": {
+        k: {"distribution": "uniform", "lower": 0.0, "upper": 1.0} for k in ("a", "b")}},
+        model="function")
+    X = np.array([[0.1, 0.9], [0.5, 0.2], [0.8, 0.4]])
+    rows = design_module.analyse(study, X, {"y": np.array([1.0, 2.0, np.nan])})
+    assert design_module.MIN_BLOCKS == 2
+    assert [(r["blocks_used"], r["blocks_dropped"]) for r in rows] == [(2, 1), (2, 1)]
+    assert rows[0]["spearman_rho"] == pytest.approx(1.0, rel=1e-9, abs=0)
+    assert rows[1]["spearman_rho"] == pytest.approx(-1.0, rel=1e-9, abs=0)
+
+
+def _interaction(values: dict) -> dict:
+    return {"y": values["a"] * values["b"] + 3.0 * values["c"] ** 2}
+
+
+def test_morris_indices_by_hand_at_six_levels(tmp_path):
+    """y = a·b + 3c² at 6 levels (Δ = 0.6 of the grid): µ, µ*, σ from the elementary
+    effects computed by hand from the design and the table, σ > 0 apart from µ*_conf."""
+    data = {"design": "morris", "samples": 10, "seed": 4, "levels": 6, "outputs": ["y"],
+            "bootstrap_resamples": 100,
+            "inputs": {k: {"distribution": "uniform", "lower": 0.0, "upper": 1.0}
+                       for k in ("a", "b", "c")}}
+    study = study_from_dict(data, model="function")
+    result = run_study(study, tmp_path / "m6", evaluator=FunctionEvaluator(_interaction),
+                       plots=False)
+    X, _ = design_module.design_points(study)
+    y = result.table.sort_values("row")["y"].to_numpy(dtype=float)
+    d = 3
+    effects = {j: [] for j in range(d)}
+    for t in range(len(y) // (d + 1)):
+        for i in range(d):
+            r = t * (d + 1) + i
+            dx = X[r + 1] - X[r]
+            j = int(np.argmax(np.abs(dx)))
+            assert abs(abs(dx[j]) - 0.6) < 1e-12      # Δ = p / (2 (p - 1)) at p = 6
+            effects[j].append((y[r + 1] - y[r]) / dx[j])
+    ind = result.indices.set_index("input")
+    for j, k in enumerate(("a", "b", "c")):
+        ee = np.array(effects[j])
+        assert ind.loc[k, "mu"] == pytest.approx(ee.mean(), rel=1e-9, abs=1e-12), k
+        assert ind.loc[k, "mu_star"] == pytest.approx(np.abs(ee).mean(), rel=1e-9, abs=0), k
+        assert ind.loc[k, "sigma"] == pytest.approx(ee.std(ddof=1), rel=1e-9, abs=0), k
+        assert ind.loc[k, "sigma"] > 0.05
+        assert ind.loc[k, "mu_star_conf"] != pytest.approx(ind.loc[k, "sigma"], rel=1e-6, abs=0)
+
+
+def test_sobol_confidence_level_scales_the_half_widths(tmp_path):
+    """The same bootstrap (same seed) at confidence 0.5 and 0.95: the half-widths scale by
+    z(0.75) / z(0.975) exactly."""
+    conf = {}
+    for level in (0.95, 0.5):
+        study = study_from_dict(ishigami_study(64, confidence=level), model="function")
+        r = run_study(study, tmp_path / f"c{level}", evaluator=FunctionEvaluator(ishigami),
+                      plots=False)
+        conf[level] = r.indices[["S1_conf", "ST_conf"]].to_numpy(dtype=float)
+    ratio = norm.ppf(0.75) / norm.ppf(0.975)
+    np.testing.assert_allclose(conf[0.5], ratio * conf[0.95], rtol=1e-9, atol=0)
+
+
+def test_truncnormal_quantiles_closed_form():
+    """An asymmetric window: ppf(u) = m + s Φ⁻¹(Φ(α) + u (Φ(β) − Φ(α))), no mass piled on
+    the bounds (clipping a normal would give the untruncated median 20 and put 15.9 % of
+    the samples exactly on the lower bound)."""
+    m, s, lo, hi = 20.0, 9.6, 10.0, 45.0
+    a, b = norm.cdf((lo - m) / s), norm.cdf((hi - m) / s)
+    u = np.array([0.01, 0.25, 0.5, 0.75, 0.99])
+    expected = m + s * norm.ppf(a + u * (b - a))
+    np.testing.assert_allclose(TruncNormal(m, s, lo, hi).ppf(u), expected, rtol=1e-9, atol=0)
+    v = TruncNormal(m, s, lo, hi).ppf((np.arange(1000) + 0.5) / 1000)
+    assert np.count_nonzero(v == lo) == 0 and v.min() > lo
+
+
+def test_lognormal_quantiles_closed_form():
+    """ln X ~ normal(mu, sigma): ppf(Φ(z)) = exp(mu + sigma z)."""
+    z = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])
+    got = LogNormal(0.5, 0.4).ppf(norm.cdf(z))
+    np.testing.assert_allclose(got, np.exp(0.5 + 0.4 * z), rtol=1e-9, atol=0)
+
+
+def test_choice_probabilities_of_three_weighted_values():
+    u = (np.arange(20000) + 0.5) / 20000
+    picks = Choice(("a", "b", "c"), (1.0, 2.0, 1.0)).ppf(u)
+    for value, p in (("a", 0.25), ("b", 0.5), ("c", 0.25)):
+        assert abs(np.mean(picks == value) - p) < 1e-3, value
+
+
+def test_choice_on_an_edge_takes_the_next_value():
+    """The index whose cumulative weight first exceeds u: u on an edge (Morris at 2 levels
+    over 4 choices hits 0.25 and 0.75) takes the next value."""
+    picks = Choice(("a", "b", "c", "d")).ppf(np.array([0.25, 0.5, 0.75]))
+    assert list(picks) == ["b", "c", "d"]
+
+
+def test_degenerate_distributions_are_refused():
+    with pytest.raises(CaseError, match="must be below upper"):
+        Uniform(1.0, 1.0)
+    with pytest.raises(CaseError, match="the truncated normal is empty"):
+        TruncNormal(0.0, 1.0, 40.0, 41.0)

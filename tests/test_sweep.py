@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import logging
+import math
 import multiprocessing
 import re
 import time
@@ -17,6 +18,7 @@ from dask.distributed import LocalCluster
 from hipdyn.cli import main
 from hipdyn.couples import COUPLES
 from hipdyn.errors import CaseError
+from hipdyn.params import Case
 from hipdyn.resultdir import ResultDir, write_json_atomic
 from hipdyn.results import read_state
 from hipdyn.sweep import (
@@ -27,9 +29,16 @@ from hipdyn.sweep import (
     finished_row,
     load_sweep,
     parameter_keys,
+    plot_metric,
+    plotted_metrics,
     run_sweep,
     run_sweep_case,
+    summary_columns,
     sweep_from_dict,
+    sweep_table,
+    value_in_case,
+    write_sweep_outputs,
+    write_table,
 )
 
 TINY = {"friction": {"law": "none"},
@@ -454,3 +463,92 @@ def test_sweep_size_is_capped_before_expansion():
             "geometry.cup_inclination_deg": list(range(10))}
     with pytest.raises(CaseError, match="more than the 10,000"):
         sweep_from_dict({"grid": grid})
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# Proposed additions to tests/test_sweep.py (uses its _sweep helper and its imports pd,
+# pytest, STATUS_COMPLETE, STATUS_FAILED; the imports below go to the file's top).
+
+
+def _table_rows(sweep) -> dict:
+    """Cases 50, 20, 100, 30 µm: two complete, one failed, one pending (no row)."""
+    c50, c20, c100, _ = (c.name for c in sweep.cases)
+    return {
+        c50: {"status": STATUS_COMPLETE, "reused": True, "peak_contact_pressure_MPa": 80.0,
+              "linear_wear_cup_um_per_Mc": 12.3456789012, "wall_time_s": 1.0,
+              "case_wall_time_s": 2.0},
+        c20: {"status": STATUS_COMPLETE, "peak_contact_pressure_MPa": 60.0,
+              "linear_wear_cup_um_per_Mc": 10.0, "wall_time_s": 1.0, "case_wall_time_s": 3.0},
+        c100: {"status": STATUS_FAILED, "error": "boom", "peak_contact_pressure_MPa": "n/a"},
+    }
+
+
+def test_sweep_table_values_order_and_missing_metrics():
+    sweep = _sweep({"geometry.radial_clearance_um": [50, 20, 100, 30]})
+    table = sweep_table(sweep, _table_rows(sweep))
+    assert table["case"].tolist() == [c.name for c in sweep.cases]   # sweep order, not sorted
+    assert table["geometry.radial_clearance_um"].tolist() == [50, 20, 100, 30]
+    assert table["status"].tolist() == [STATUS_COMPLETE, STATUS_COMPLETE, STATUS_FAILED,
+                                         "pending"]
+    assert table["reused"].tolist() == [True, False, False, False]
+    p = table["peak_contact_pressure_MPa"].tolist()
+    assert p[:2] == [80.0, 60.0] and math.isnan(p[2]) and math.isnan(p[3])
+    w = table["case_wall_time_s"].tolist()
+    assert w[:2] == [2.0, 3.0] and math.isnan(w[2]) and math.isnan(w[3])
+    assert summary_columns(sweep, table) == [
+        "case", "status", "geometry.radial_clearance_um", "linear_wear_cup_um_per_Mc",
+        "peak_contact_pressure_MPa", "wall_time_s"]
+
+
+def test_plotted_metrics_split_varying_from_constant():
+    sweep = _sweep({"geometry.radial_clearance_um": [50, 20, 100, 30]})
+    table = sweep_table(sweep, _table_rows(sweep))
+    varying, constant = plotted_metrics(sweep, table)
+    assert sorted(varying) == ["linear_wear_cup_um_per_Mc", "peak_contact_pressure_MPa"]
+    assert constant == {"wall_time_s": 1.0}
+
+
+def test_plot_metric_draws_each_line_in_ascending_parameter_order():
+    sweep = _sweep({"geometry.radial_clearance_um": [50, 20, 100, 30]})
+    table = sweep_table(sweep, _table_rows(sweep))
+    fig = plot_metric(table, "peak_contact_pressure_MPa", sweep.keys)
+    (line,) = fig.axes[0].get_lines()
+    assert list(line.get_xdata()) == [20.0, 50.0]
+    assert list(line.get_ydata()) == [60.0, 80.0]
+
+
+def test_sweep_csv_keeps_ten_significant_digits(tmp_path):
+    sweep = _sweep({"geometry.radial_clearance_um": [50, 20, 100, 30]})
+    files = write_table(sweep_table(sweep, _table_rows(sweep)), tmp_path)
+    csv = pd.read_csv(files["csv"])
+    assert csv["linear_wear_cup_um_per_Mc"][0] == pytest.approx(12.3456789012, rel=1e-9,
+                                                                abs=0)
+
+
+def test_sweep_outputs_index_counts_and_stale_plots(tmp_path):
+    sweep = _sweep({"geometry.radial_clearance_um": [50, 20, 100, 30]})
+    table = sweep_table(sweep, _table_rows(sweep))
+    (tmp_path / "plots").mkdir()
+    (tmp_path / "plots" / "stale_metric.png").write_bytes(b"old")
+    files = write_sweep_outputs(sweep, table, tmp_path, plots=True)
+    assert sorted(p.name for p in (tmp_path / "plots").glob("*.png")) == [
+        "linear_wear_cup_um_per_Mc.png", "peak_contact_pressure_MPa.png"]
+    index = files["index"].read_text()
+    assert "4 cases, 2 complete, 1 failed." in index   # the pending case is neither
+
+
+def test_value_in_case_keeps_significant_digits_and_names_a_gait_file():
+    case = Case().replace(geometry={"radial_clearance_m": 37.123456789e-6},
+                          gait={"file": "walk.csv"})
+    assert value_in_case(case, "geometry.radial_clearance_um") == 37.123456789
+    assert value_in_case(case, "gait") == "walk.csv"
+
+
+def test_mixed_parameter_column_becomes_text():
+    from hipdyn.sweep.table import _uniform_column
+
+    assert _uniform_column(pd.Series([20, "a", None], dtype=object)).tolist() == [
+        "20", "a", ""]
+    assert _uniform_column(pd.Series([20, [1, 2]], dtype=object)).tolist() == ["20", "1, 2"]
+    assert _uniform_column(pd.Series([20, 50.5])).tolist() == [20, 50.5]
