@@ -281,17 +281,13 @@ def test_edge_loading_fraction_is_the_union_of_rim_rows_and_patch_over_rim():
     below the kernel's integrated rim time (the old sum gave 0.9 and 1.2 here)."""
     from types import SimpleNamespace
 
-    from hipdyn.mesh import cup_axis
     from hipdyn.metrics import tracks
 
     case = Case()
     g = case.geometry
     n = 100
-    axis = cup_axis(g.cup_inclination_deg, g.cup_anteversion_deg, g.cup_angle_convention)
     # a direction 80° off the cup axis: a 0.25-rad (14.3°) patch overhangs the 90° rim
-    side = np.cross(axis, [1.0, 0.0, 0.0])
-    side /= np.linalg.norm(side)
-    u = np.cos(np.radians(80)) * axis + np.sin(np.radians(80)) * side
+    u = _off_axis(g, 80.0)
     rim = np.zeros(n)
     rim[:40] = 1.0                   # 40 rows on the rim edge
     radius = np.full(n, 1e-3)        # a small patch: no overhang ...
@@ -430,16 +426,23 @@ def test_track_length_averages_out_sample_to_sample_vibration():
         1.2 * case.geometry.head_radius_m * 1e3, rel=0.05, abs=0)
 
 
+def _off_axis(g, angle_deg: float) -> np.ndarray:
+    """A unit direction ``angle_deg`` off the cup axis of geometry ``g``."""
+
+    axis = cup_axis(g.cup_inclination_deg, g.cup_anteversion_deg, g.cup_angle_convention)
+    side = np.cross(axis, [1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    a = np.radians(angle_deg)
+    return np.cos(a) * axis + np.sin(a) * side
+
+
 def test_rim_margin_is_the_smallest_over_the_sphere_rows():
     """Contact 80° off the cup axis: the margin is half angle − 80° − patch/R, its minimum
     on the row with the largest patch (0.25 rad); rim-edge rows do not count."""
     case = Case()
     g = case.geometry
     n = 60
-    axis = cup_axis(g.cup_inclination_deg, g.cup_anteversion_deg, g.cup_angle_convention)
-    side = np.cross(axis, [1.0, 0.0, 0.0])
-    side /= np.linalg.norm(side)
-    u = np.cos(np.radians(80)) * axis + np.sin(np.radians(80)) * side
+    u = _off_axis(g, 80.0)
     radius = np.full(n, 0.05 * g.head_radius_m * 1e3)  # 0.05 rad patches ...
     radius[30] = 0.25 * g.head_radius_m * 1e3           # ... one of 0.25 rad
     rim = np.zeros(n)
