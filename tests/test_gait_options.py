@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import re
 import shutil
 import subprocess
@@ -13,8 +14,9 @@ from helpers import gait_cli_args
 
 from hipdyn.errors import GaitError
 from hipdyn.gait import BUILTIN, load_gait
-from hipdyn.gait.options import gait_from_args, parse_window
+from hipdyn.gait.options import gait_for_case, gait_for_run, gait_from_args, parse_window
 from hipdyn.gait.show import gait_show
+from hipdyn.params import case_from_dict
 
 DATA = Path(__file__).resolve().parents[1] / "gait_data"
 KIN = str(DATA / "opensim_subject01" / "subject01_walk1_Kinematics.sto")
@@ -146,3 +148,17 @@ def test_cli_gait_show_end_to_end(tmp_path):
     assert fail.returncode == 2
     assert "bad.csv" in fail.stderr and "adduction" in fail.stderr
     assert len(fail.stderr.strip().splitlines()) == 1 and "Traceback" not in fail.stderr
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# additions for tests/test_gait_options.py (imports go to the top of the file)
+
+
+def test_case_builtin_runs_at_its_period_and_cli_body_mass():
+    case = case_from_dict({"gait": {"name": "iso14242-1", "period_s": 1.2}})
+    assert gait_for_case(case).period_s == pytest.approx(1.2, rel=1e-12, abs=0)
+    gait, _ = gait_for_run(argparse.Namespace(case=None, body_mass=80.0), case)
+    assert gait.period_s == pytest.approx(1.2, rel=1e-12, abs=0)
+    assert gait.body_mass_kg == pytest.approx(80.0, rel=1e-12, abs=0)
+    assert gait.peak_force_bw() == pytest.approx(3000 / (80 * 9.80665) * 100, rel=1e-6, abs=0)

@@ -4,6 +4,7 @@ read from small files written here in the same layouts (OrthoLoad data is never 
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -273,3 +274,79 @@ def test_gait_show_plot_of_an_orthoload_trial(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "4 strides (heel strikes from the force plate of t.csv)" in out
     assert plot.read_bytes()[:4] == b"\x89PNG"
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# additions for tests/test_gait_orthoload_files.py (uses its known_load, write_xlsx, write_hip,
+# write_trial_csv, BW_N, _args and its imports)
+# put the import at the top of the file
+
+
+def test_hip_samples_and_period_with_a_time_column_not_starting_at_zero(tmp_path):
+    path = write_hip(tmp_path / "late.HIP", period=1.2)
+    lines = path.read_text().splitlines()
+    # the same cycle cut from a longer recording: Time [s] runs 3.5 … 4.7 s
+    shifted = [line.rsplit("\t", 1)[0] + f"\t{float(line.rsplit(chr(9), 1)[1]) + 3.5:.4f}"
+               for line in lines[2:]]
+    path.write_text("\n".join(lines[:2] + shifted) + "\n")
+    loads = read_orthoload_hip(path)
+    assert loads.period_s == pytest.approx(1.2, rel=1e-6, abs=0)
+    assert loads.phase.size == 100 and loads.phase[0] == 0.0
+    # sample k is the force at phase k / 100 (the 100 % row dropped, not the 0 % one)
+    want = known_load(loads.phase) * BW_N / 100
+    assert np.max(np.abs(loads.force_N - want)) < 1e-3
+
+
+def test_xlsx_body_mass_option_wins_over_the_sheet(tmp_path):
+    path = write_xlsx(tmp_path / "Walking_H1.xlsx")
+    cycle = prepare_gait(_args("--forces", str(path), "--angles", "iso14242-1",
+                               "--body-mass", "80")).cycle
+    assert cycle.body_mass_kg == pytest.approx(80.0, rel=1e-12, abs=0)
+    # the newtons still come from the sheet's %BW × its body weight
+    want = known_load(np.array([0.25]))[:, [1, 2, 0]] * BW_N / 100
+    assert cycle.evaluate(np.array([0.25]))[3] == pytest.approx(want, rel=1e-4, abs=0)
+
+
+def test_trial_csv_body_mass_and_sd_channels(tmp_path):
+    path, _ = write_trial_csv(tmp_path / "t.csv")
+    prepared = prepare_gait(_args("--forces", str(path), "--angles", "iso14242-1"))
+    assert prepared.cycle.body_mass_kg == pytest.approx(860 / 9.80665, rel=1e-9, abs=0)
+    # angles come from elsewhere: their SD is unknown; the load's SD is the strides'
+    assert prepared.blended == "force"
+    assert np.isnan(prepared.sd[:, :3]).all() and np.isfinite(prepared.sd[:, 3:]).all()
+
+
+def test_trial_csv_body_weight_in_kg(tmp_path):
+    path, _ = write_trial_csv(tmp_path / "t.csv")
+    path.write_text(path.read_text().replace("Body weight [N]: 860", "Body weight: 87.7 kg"))
+    olt = read_orthoload_trial_csv(path)
+    assert olt.body_weight_N == pytest.approx(87.7 * 9.80665, rel=1e-12, abs=0)
+
+
+def test_trial_csv_negative_plate_load(tmp_path):
+    path, events = write_trial_csv(tmp_path / "t.csv")
+    lines = path.read_text().splitlines()
+    flipped = [line.rsplit(";", 1)[0] + ";" + f"{-float(line.rsplit(';', 1)[1]):.5f}"
+               for line in lines[5:]]
+    path.write_text("\n".join(lines[:5] + flipped) + "\n")
+    strikes = read_orthoload_trial_csv(path).heel_strikes_s
+    assert strikes.size == events.size and np.max(np.abs(strikes - events)) < 0.01
+
+
+def test_hip_loads_with_opensim_angles_take_the_side(tmp_path):
+    kin = str(Path(__file__).resolve().parents[1] / "gait_data" / "opensim_subject01"
+              / "subject01_walk1_Kinematics.sto")
+    hip = write_hip(tmp_path / "x.HIP", period=1.2)
+    phase = np.linspace(0.0, 0.95, 20)
+    for side in (None, "r", "l"):
+        opts = ("--side", side) if side else ()
+        cycle = prepare_gait(_args("--forces", str(hip), "--angles", kin,
+                                   "--window", "0.618:1.853", *opts)).cycle
+        motion = prepare_gait(_args("--angles", kin, "--window", "0.618:1.853",
+                                    "--side", side or "r", show=True),
+                              allow_angles_only=True).cycle
+        assert cycle.period_s == pytest.approx(1.2, rel=1e-9, abs=0)
+        got = cycle.evaluate(phase * cycle.period_s)[0]
+        want = motion.evaluate(phase * motion.period_s)[0]
+        assert np.max(np.abs(got - want)) < 1e-6
