@@ -22,7 +22,7 @@ from hipdyn.dirlock import DirectoryLock
 from hipdyn.errors import DislocationError, ResultsError
 from hipdyn.gait import GaitCycle, iso14242_1
 from hipdyn.params import Case
-from hipdyn.resultdir import ResultDir
+from hipdyn.resultdir import ResultDir, write_npz_atomic
 from hipdyn.results import load_results, read_state
 from hipdyn.run_inputs import gait_warnings
 from hipdyn.runner import run_case
@@ -450,3 +450,44 @@ def test_series_frames_are_spaced_in_cycles(tmp_path, small_case, iso_gait, monk
         assert [t for t, _ in read_pvd(out / f"wear_{name}.pvd")] == [0.25, 0.5, 1.0]
         assert sorted(p.name for p in (out / "vtk").glob(f"wear_{name}_u*.vtp")) == [
             f"wear_{name}_u0001.vtp", f"wear_{name}_u0002.vtp", f"wear_{name}_u0004.vtp"]
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# proposed additions to tests/test_result_integrity.py (new import: write_npz_atomic)
+
+
+def test_a_failed_status_written_in_place_is_refused(small_result_dir, tmp_path):
+    """mark_failed's full-disk fallback writes only {"state", "error"} (no update)."""
+    out = tmp_path / "r"
+    shutil.copytree(small_result_dir, out)
+    (out / "status.json").write_text(json.dumps({"state": "failed", "error": "disk full"}))
+    with pytest.raises(ResultsError, match=r"the run failed.*disk full"):
+        load_results(out)
+
+
+def test_an_unknown_state_word_is_a_damaged_status(small_result_dir, tmp_path):
+    out = tmp_path / "r"
+    shutil.copytree(small_result_dir, out)
+    status = json.loads((out / "status.json").read_text())
+    for word in ("done", "Complete", None):
+        (out / "status.json").write_text(json.dumps({**status, "state": word}))
+        with pytest.raises(ResultsError, match=r"is not one of running, complete, failed"):
+            read_state(out)
+        with pytest.raises(ResultsError, match=r"status\.json"):
+            load_results(out)
+
+
+@pytest.mark.parametrize("damage, fragment", [
+    (lambda z, n: z["faces"].__setitem__((0, 0), n), "outside"),
+    (lambda z, n: z["rate_m_per_Mc"].__setitem__(0, np.nan), "NaN or inf"),
+])
+def test_a_damaged_wear_field_is_refused(small_result_dir, tmp_path, damage, fragment):
+    out = tmp_path / "r"
+    shutil.copytree(small_result_dir, out)
+    with np.load(out / "wear_cup.npz") as f:
+        z = {k: f[k].copy() for k in f.files}
+    damage(z, len(z["directions"]))
+    write_npz_atomic(out / "wear_cup.npz", **z)
+    with pytest.raises(ResultsError, match=rf"wear_cup\.npz: inconsistent wear field.*{fragment}"):
+        load_results(out)

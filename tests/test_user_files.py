@@ -8,6 +8,7 @@ the clean-up of temporaries and a refused run all leave them byte for byte.
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 import sys
@@ -210,3 +211,83 @@ def test_a_file_changed_while_hipdyn_hashes_it_is_never_proved(tmp_path, monkeyp
     assert not manifest.proves("wear_cup.vtp", hashed=True)
     assert manifest.delete_own() == ["wear_cup.vtp"]
     assert target.read_bytes() == b"the user's bytes!"
+
+
+# ---- surviving mutants of 2026-12-24 ----------------------------------------------------
+
+# proposed additions to tests/test_user_files.py (its imports already cover these;
+# `import json` is the only new one)
+
+
+def test_a_deletion_never_rests_on_the_cached_identity(tmp_path, monkeypatch):
+    """On a file system with coarse timestamps a same-size rewrite keeps the identity
+    the manifest cached; proves() without hashed=True (what delete_own uses) re-reads."""
+    from hipdyn import resultdir
+
+    real = resultdir._identity
+    monkeypatch.setattr(resultdir, "_identity",
+                        lambda p: None if real(p) is None else real(p)[:3])  # no times
+    d = ResultDir(tmp_path)
+    d.write_text("wear_cup.vtp", "hipdyn's bytes")
+    assert d.manifest.proves("wear_cup.vtp", hashed=True)
+    (tmp_path / "wear_cup.vtp").write_text("the user's!!!!")          # same size
+    assert not d.manifest.proves("wear_cup.vtp")
+    assert d.manifest.delete_own() == ["wear_cup.vtp"]
+    assert (tmp_path / "wear_cup.vtp").read_text() == "the user's!!!!"
+
+
+def test_a_dangling_link_where_a_run_writes_is_refused(tmp_path):
+    (tmp_path / "summary.json").symlink_to(tmp_path / "my_elsewhere.json")
+    for force in (False, True):
+        with pytest.raises(ResultsError, match=r"summary\.json.*did not write"):
+            ResultDir(tmp_path).open_new(force=force)
+        assert (tmp_path / "summary.json").is_symlink()
+
+
+def test_a_users_snapshot_in_vtk_is_refused(tmp_path):
+    files = _plant(tmp_path / "vtk")
+    snap = tmp_path / "vtk" / "wear_cup_u0001.vtp"
+    snap.write_bytes(b"my snapshot")
+    files[snap] = b"my snapshot"
+    for force in (False, True):
+        with pytest.raises(ResultsError, match=r"wear_cup_u0001\.vtp"):
+            ResultDir(tmp_path).open_new(force=force)
+        _intact(files)
+
+
+def test_clean_snapshots_and_remove_checkpoint_keep_edited_files(tmp_path):
+    d = ResultDir(tmp_path).open_new()
+    try:
+        (tmp_path / "vtk").mkdir()
+        ours, edited = (tmp_path / "vtk" / f"wear_cup_u000{u}.vtp" for u in (2, 3))
+        for snap in (ours, edited):
+            snap.write_bytes(b"hipdyn's snapshot")
+            d.manifest.record(snap)
+        edited.write_bytes(b"edited by the user")
+        d.clean_snapshots(after_update=1)
+        assert not ours.exists(), "hipdyn's own later snapshot is removed"
+        assert edited.read_bytes() == b"edited by the user"
+        d.write_checkpoint({"a": np.zeros(3)})
+        (tmp_path / "checkpoint.npz").write_bytes(b"the user's checkpoint")
+        d.remove_checkpoint()
+        assert (tmp_path / "checkpoint.npz").read_bytes() == b"the user's checkpoint"
+    finally:
+        d.release()
+
+
+def test_resume_refuses_a_users_summary(tmp_path):
+    d = ResultDir(tmp_path)
+    d.write_text("case.toml", "a = 1\n")
+    d.set_state("running", update=0)
+    (tmp_path / "summary.json").write_text('{"mine": 1}\n')
+    with pytest.raises(ResultsError, match=r"summary\.json.*did not write"):
+        ResultDir(tmp_path).open_resume()
+    assert (tmp_path / "summary.json").read_text() == '{"mine": 1}\n'
+
+
+def test_an_older_hipdyns_failed_run_counts_as_a_run(tmp_path):
+    """No manifest (an older hipdyn): its status.json alone, in any state, marks a run."""
+    for state in ("running", "failed", "complete"):
+        (tmp_path / "status.json").write_text(json.dumps({"state": state}))
+        with pytest.raises(ResultsError, match="already holds a hipdyn run"):
+            ResultDir(tmp_path).open_new()
