@@ -211,19 +211,19 @@ class HalfSpaceSolver:
         else:
             p = None
         guess = None
-        # an expected approach (cold solves): finite and positive, else none
-        expected = (approach_guess_m if approach_guess_m is not None
+        # a cold solve's expected approach, when finite and positive
+        expected = (approach_guess_m if p is None and approach_guess_m is not None
                     and 0.0 < approach_guess_m < math.inf else None)
         # only a warm solve reads the last solve's approach: a cold one depends on its
         # arguments alone (a resumed run repeats the uninterrupted one exactly)
         if box and p is not None and self._last is not None:
             guess = (self._last[0] * (force_N / self._last[1]) ** (2.0 / 3.0)
                      * BOX_APPROACH_FRACTION)
-        elif box and p is None and expected is not None:
-            guess = approach_guess_m * BOX_APPROACH_FRACTION
+        elif box and expected is not None:
+            guess = expected * BOX_APPROACH_FRACTION
         lo = (0, 0, self.n, self.m) if guess is None else _box(g0 <= guess, None, self.n, self.m)
-        if p is None and expected is not None:
-            p = cold_start(g0, approach_guess_m)
+        if expected is not None:
+            p = cold_start(g0, expected)
         it = 0
         while True:
             i0, j0, i1, j1 = lo
