@@ -471,18 +471,20 @@ def test_projected_creep_part_never_falls_when_the_deepest_node_changes(pe_case)
 
 # ---- the validation table -------------------------------------------------------------
 
-def _fake_results():
-    from hipdyn.clinical import CoupleResult, couple_figures
-    from hipdyn.penetration import Projection
+def _res(name, wear, creep, vol_mc):
+    """A couple's result whose penetration is ``wear + creep`` at 0, 0.25 and 10 years."""
+    years = np.array([0.0, 0.25, 10.0])
+    p = Projection(years, np.add(wear, creep), np.asarray(wear), np.asarray(creep), 0.25, 2.24e6)
+    s = {"volumetric_wear_total_mm3_per_Mc": vol_mc, "mc_predicted": 0.5}
+    r = CoupleResult(name, s, p, 1.0)
+    r.figures = couple_figures(s, p)
+    return r
 
+
+def _fake_results():
     def res(name, bed, rate, vol_mc):
-        years = np.array([0.0, 0.25, 10.0])
-        total = np.array([0.0, bed, bed + 9.75 * rate])
-        p = Projection(years, total, total * 0.5, total * 0.5, 0.25, 2.24e6)
-        s = {"volumetric_wear_total_mm3_per_Mc": vol_mc, "mc_predicted": 0.5}
-        r = CoupleResult(name, s, p, 1.0)
-        r.figures = couple_figures(s, p)
-        return r
+        half = 0.5 * np.array([0.0, bed, bed + 9.75 * rate])
+        return _res(name, half, half, vol_mc)
 
     return {"mop-uhmwpe": res("mop-uhmwpe", 0.40, 0.12, 35.0),
             "mop-xlpe": res("mop-xlpe", 0.30, 0.05, 4.0),
@@ -717,15 +719,6 @@ def test_creep_bound_ignores_lightly_loaded_fresh_nodes(pe_case):
     fresh = float(law.interval_s(m, 0.0, 2e6, 0.8 * 2e6 / _oedometric(m))) / 1e6
     assert fresh < 0.5 * want                     # the test discriminates
     assert creep.interval_Mc(cup, sigma) == approx_rel(want, 1e-9)
-
-
-def _res(name, wear, creep, vol_mc):
-    years = np.array([0.0, 0.25, 10.0])
-    p = Projection(years, np.add(wear, creep), np.asarray(wear), np.asarray(creep), 0.25, 2.24e6)
-    s = {"volumetric_wear_total_mm3_per_Mc": vol_mc, "mc_predicted": 0.5}
-    r = CoupleResult(name, s, p, 1.0)
-    r.figures = couple_figures(s, p)
-    return r
 
 
 def test_couple_figures_closed_form():
