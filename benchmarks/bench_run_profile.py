@@ -20,7 +20,8 @@ argument parser):
 * the run's end (``_finish``: impingement, film, files);
 
 then the CPU and wall of ``hipdyn --version`` and ``hipdyn run --help`` in
-fresh processes.  The tree is passed explicitly so that the untouched original
+fresh processes, and what a ``run --no-wear --cycles 1`` costs beyond the simulation
+time its summary reports.  The tree is passed explicitly so that the untouched original
 and a working tree are measured the same way, one after the other, in one
 sitting (``--tree /tmp/base --tree . --repeat 3``: the trees' runs alternated, each
 part's min and median printed; on a shared machine whose speed drifts by 1.3x within
@@ -150,6 +151,17 @@ def _child_cpu(cmd: list[str], env: dict, cwd: str) -> tuple[float, float]:
     return (after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime), wall
 
 
+def _overhead(code: str, env: dict, tree: Path) -> tuple[float, float]:
+    """A one-cycle no-wear run's cost beyond its own simulation: (CPU, wall) of the
+    process less the ``wall_time_s`` its summary reports (issue 24's ≤ 1.5 s)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-c", code, "run", "--no-wear", "--cycles", "1",
+               "--out", str(Path(tmp) / "r")]
+        cpu, wall = _child_cpu(cmd, env, str(tree))
+        sim = json.loads((Path(tmp) / "r" / "summary.json").read_text())["wall_time_s"]
+    return cpu - sim, wall - sim
+
+
 def profile_run(tree: Path, args: list[str]) -> dict:
     env = dict(os.environ, PYTHONPATH=str(tree))
     with tempfile.TemporaryDirectory() as tmp:
@@ -230,12 +242,18 @@ def main() -> int:
         _report(tree, runs[tree])
         if not opts.no_startup:
             env = dict(os.environ, PYTHONPATH=str(tree))
+            # the tree's console entry (cli.console where it has one: it skips the
+            # interpreter's teardown), as its 'hipdyn' script would call it
+            code = ("import sys, hipdyn.cli as c; f = getattr(c, 'console', None)\n"
+                    "sys.exit(f() if f else c.main())")
             for extra in (["--version"], ["run", "--help"]):
-                code = "import sys; from hipdyn.cli import main; sys.exit(main())"
                 best = min(_child_cpu([sys.executable, "-c", code, *extra], env, str(tree))
                            for _ in range(3))
                 print(f"{'hipdyn ' + ' '.join(extra) + ' (best of 3)':<44} {best[0]:8.2f}   "
                       f"wall {best[1]:.2f} s")
+            best = min(_overhead(code, env, tree) for _ in range(3))
+            print(f"{'run --no-wear --cycles 1 beyond its wall_time_s':<44} {best[0]:8.2f}   "
+                  f"wall {best[1]:.2f} s (best of 3)")
         print()
     return rc
 

@@ -10,7 +10,9 @@ anything else is an internal error, exit code 1, with a pointer to
 from __future__ import annotations
 
 import argparse
+import atexit
 import logging
+import os
 import sys
 import traceback
 from pathlib import Path
@@ -25,7 +27,7 @@ from hipdyn.errors import GaitError, HipdynError
 
 log = logging.getLogger("hipdyn")
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "console", "main"]
 
 DEFAULT_OUT = "hipdyn-results"
 #: options of 'run' that --resume may not be combined with (the run continues as it started)
@@ -370,6 +372,26 @@ def main(argv: list[str] | None = None) -> int:
               f"directory ({advice.get(args.command, 'run the command again')})",
               file=sys.stderr)
         return 130
+
+
+def console() -> None:
+    """The ``hipdyn`` console script: :func:`main`, then a prompt exit.
+
+    A finished command's output is flushed and the exit handlers run (logging's among
+    them), but the interpreter's teardown is skipped: freeing what a run built (numba's
+    loaded kernels, pinocchio's and coal's objects, the modules) took 0.3–0.6 s of a
+    one-cycle run's 2.3 s, after every result had been written and closed.  Called
+    in-process, :func:`main` returns as before.
+    """
+    code = main()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            if stream is not None:
+                stream.flush()
+        except (OSError, ValueError):   # a closed pipe: nothing more can be said
+            pass
+    atexit._run_exitfuncs()
+    os._exit(code)
 
 
 def _one_line(exc: BaseException) -> str:

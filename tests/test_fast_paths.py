@@ -254,3 +254,34 @@ def test_a_failing_chain_hands_its_error_to_the_rows_reader(monkeypatch, threads
     assert [fields[j][0] for j in range(5, 10)] == [5, 6, 7, 8, 9]
     with pytest.raises(FloatingPointError, match="row 2"):
         fields.close()
+
+
+@pytest.mark.parametrize(("argv", "code", "stream", "text"), [
+    (["--version"], 0, "stdout", "hipdyn"),
+    (["gait", "show", "--gait", "no-such-gait.csv"], 2, "stderr", "hipdyn: error:"),
+])
+def test_console_exits_with_mains_code_after_flushing_and_exit_handlers(tmp_path, argv, code,
+                                                                         stream, text):
+    """The console script skips the interpreter's teardown (cli.console): its exit code is
+    main's, what it printed reaches the pipe, and exit handlers still run (logging's are
+    among them); ``python -m hipdyn`` is the same entry."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    prog = ("import atexit, sys\n"
+            "atexit.register(lambda: print('EXIT-HANDLER-RAN', file=sys.stderr))\n"
+            "sys.argv = ['hipdyn', *sys.argv[1:]]\n"
+            "from hipdyn.cli import console\nconsole()\nprint('NOT REACHED')")
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    out = subprocess.run([sys.executable, "-c", prog, *argv], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=120, env=env)
+    assert out.returncode == code, out.stderr
+    assert text in getattr(out, stream)
+    assert "EXIT-HANDLER-RAN" in out.stderr
+    assert "NOT REACHED" not in out.stdout
+    module = subprocess.run([sys.executable, "-m", "hipdyn", *argv], cwd=tmp_path,
+                            capture_output=True, text=True, timeout=120, env=env)
+    assert module.returncode == code and text in getattr(module, stream)
