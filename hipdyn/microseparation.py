@@ -66,6 +66,13 @@ class Microseparation:
         has relocated the head).
     ramp_fraction : float
         Length of each smooth ramp at the window's ends [cycle fraction].
+    rim_wear_shape : str
+        How the rim's worn section shapes the edge the rim contact reads (its area is
+        the cup's rim wear either way): ``"rounding"``, a larger rounding radius tangent
+        to sphere and face (:func:`hipdyn.contact.rim.round_off`), or ``"conforming"``,
+        the head's own circle sunk into the edge from where the head rests on it in
+        swing, leaving a crest where it meets the bearing sphere
+        (:func:`hipdyn.contact.rim.conform_off`).
     """
 
     displacement_m: float = 0.0
@@ -75,6 +82,7 @@ class Microseparation:
     phase_start: float = 0.62
     phase_end: float = 0.10
     ramp_fraction: float = 0.03
+    rim_wear_shape: str = "rounding"
 
     @property
     def enabled(self) -> bool:
@@ -85,6 +93,9 @@ class Microseparation:
         """The window's length [cycle fraction] (it may wrap past 1)."""
         return (self.phase_end - self.phase_start) % 1.0
 
+
+#: the worn rim's shapes (Microseparation.rim_wear_shape)
+RIM_WEAR_SHAPES = ("rounding", "conforming")
 
 #: damping ratio of the stop (critical: the head comes to rest on it instead of rattling)
 STOP_DAMPING_RATIO = 1.0
@@ -159,6 +170,9 @@ def validate_microseparation(ms: Microseparation, geometry, run_mode: str,
     need(ms.ramp_fraction > 0.0 and 2.0 * ms.ramp_fraction <= ms.window_length,
          f"microseparation.ramp_fraction = {ms.ramp_fraction}: must be > 0 and at most half "
          f"the window ({ms.window_length:g} of the cycle)")
+    need(ms.rim_wear_shape in RIM_WEAR_SHAPES,
+         f"microseparation.rim_wear_shape = {ms.rim_wear_shape!r}: expected one of "
+         f"{', '.join(repr(k) for k in RIM_WEAR_SHAPES)}")
     if not ms.enabled:
         return
     limit = max_separation_m(geometry)

@@ -170,3 +170,32 @@ def test_a_rerun_on_a_worn_cup_starts_at_the_worn_wall():
     assert np.linalg.norm(worn) == pytest.approx(reach + 20e-6, rel=1e-3, abs=0)
     np.testing.assert_allclose(worn / np.linalg.norm(worn), fresh / np.linalg.norm(fresh),
                                rtol=0, atol=1e-12)
+
+
+def test_conforming_rim_cuts_the_worn_section_from_where_the_head_rests():
+    """With ``rim_wear_shape = "conforming"`` the band lies on the unworn rim cut by the
+    head's circle (conform_off of volume / worn length from the cycle's most separated
+    rim row), not on a rounder edge.  A head at the rest position sits in the facet cut
+    to its own shape: the peak falls to under half the sharp edge's (the crest on the
+    way back: tests/test_rim_conforming.py)."""
+    from hipdyn.contact.rim import conform_off
+
+    case = Case().replace(wear={"mesh_level": 5},
+                          microseparation={"rim_wear_shape": "conforming"})
+    head, cup = surfaces_for(case)
+    rim, _, kin = _edge_rows(case)
+    solved = SolvedWear(case, head, cup)
+    wear = solved.cycle(kin)
+    assert solved.worn_cut() is None                 # nothing worn yet
+    centres = np.asarray(kin.centre_m)
+    rest = centres[np.argmax(np.linalg.norm(centres, axis=1))]
+    np.testing.assert_array_equal(solved.rim_rest_centre_m, rest)
+    peak0 = wear.stats["rim_peak_pressure_Pa"]
+    cup.add_depth(wear.cup_dh_m * 2e5, rim_share=wear.cup_rim_share)
+    cut = solved.worn_cut()
+    expected = conform_off(rim, cup.rim_volume_m3 / solved.rim_worn_length_m,
+                           case.geometry.head_radius_m, rest)
+    assert cut == expected
+    again = solved.cycle(kin)
+    assert solved._rim_solver.cut == cut and solved._rim_solver.rim is solved.rim
+    assert again.stats["rim_peak_pressure_Pa"] < 0.5 * peak0

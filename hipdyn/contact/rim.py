@@ -286,3 +286,131 @@ class RimLaw:
         d = np.maximum(np.asarray(delta, dtype=float), 0.0)
         f = self.stiffness_N_per_m_pow * d ** self.exponent
         return float(f) if f.ndim == 0 else f
+
+
+@dataclass(frozen=True)
+class RimCut:
+    """A worn rim that conforms to the head: the edge cut by a circle of the head's radius.
+
+    In every meridional half-plane (the cut is axisymmetric, as :func:`round_off`'s
+    rounding is) the cup's material inside the circle of centre ``(ρ, z)`` =
+    ``(rho_m, z_m)`` and radius ``radius_m`` is worn away: the surface there is the
+    circle's arc.  Where the arc meets the bearing sphere it leaves a crest, not a
+    tangent junction (:func:`conform_off`).
+    """
+
+    rho_m: float
+    z_m: float
+    radius_m: float
+
+    def apply(self, axis: np.ndarray, points_m: np.ndarray) -> np.ndarray:
+        """``points_m`` (…, 3) of the unworn cup surface moved onto the arc where the
+        cut removed the material under them (the others unchanged)."""
+        p = np.asarray(points_m, dtype=float)
+        z = p @ axis
+        radial = p - z[..., None] * axis
+        rho = np.linalg.norm(radial, axis=-1)
+        dr, dz = rho - self.rho_m, z - self.z_m
+        dist = np.hypot(dr, dz)
+        inside = dist < self.radius_m
+        if not inside.any():
+            return p
+        scale = self.radius_m / np.where(dist > 0.0, dist, 1.0)
+        unit = radial / np.where(rho > 0.0, rho, 1.0)[..., None]
+        moved = ((self.z_m + dz * scale)[..., None] * axis
+                 + (self.rho_m + dr * scale)[..., None] * unit)
+        return np.where(inside[..., None], moved, p)
+
+    def section(self, rim: CupRim) -> tuple[float, float, float]:
+        """(across [m], depth [m], area [m²]) of what the cut removed from ``rim``'s
+        profile: the length of profile it spans, its deepest point along the
+        circle's radius and the meridional area."""
+        return _cut_section(rim, self)
+
+
+def profile_points(rim: CupRim, s_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The cup's meridian profile at arc lengths s [m] from the tangent point.
+
+    Returns ``(ρ, z)`` [m]: distance from the axis and height along it, for the
+    sphere (s < 0), the edge's torus (0 ≤ s ≤ r_e θ_b) and the flat face beyond.
+    """
+    s = np.asarray(s_m, dtype=float)
+    rc, re, tb = rim.cup_radius_m, rim.edge_radius_m, rim.half_angle_rad
+    theta = tb + np.minimum(s, 0.0) / rc
+    beta = tb - np.clip(s / re, 0.0, tb)
+    beyond = np.maximum(s - re * tb, 0.0)
+    rho = np.where(s < 0.0, rc * np.sin(theta),
+                   rim.tube_radius_m - re * np.sin(beta) + beyond)
+    z = np.where(s < 0.0, rc * np.cos(theta), rim.tube_height_m - re * np.cos(beta))
+    return rho, z
+
+
+def _profile_samples(rim: CupRim, reach_m: float, n: int = 6000) -> np.ndarray:
+    """(n, 2) points (ρ, z) of ``rim``'s profile from ``reach_m`` of arc inside the bearing
+    sphere, through the edge, to ``reach_m`` along the face."""
+    s = np.linspace(-reach_m, rim.edge_radius_m * rim.half_angle_rad + reach_m, n)
+    return np.column_stack(profile_points(rim, s))
+
+
+def _cut_section(rim: CupRim, cut: RimCut) -> tuple[float, float, float]:
+    prof = _profile_samples(rim, 0.5 * rim.cup_radius_m)
+    d = np.hypot(prof[:, 0] - cut.rho_m, prof[:, 1] - cut.z_m)
+    inside = np.flatnonzero(d < cut.radius_m)
+    if inside.size < 2:
+        return 0.0, 0.0, 0.0
+    seg = prof[inside[0]:inside[-1] + 1]
+    # the arc back from the last point inside to the first, on the circle (the minor arc)
+    a0 = math.atan2(seg[0, 1] - cut.z_m, seg[0, 0] - cut.rho_m)
+    a1 = math.atan2(seg[-1, 1] - cut.z_m, seg[-1, 0] - cut.rho_m)
+    span = (a0 - a1 + math.pi) % (2.0 * math.pi) - math.pi
+    phi = a1 + np.linspace(0.0, span, 200)
+    arc = np.column_stack([cut.rho_m + cut.radius_m * np.cos(phi),
+                           cut.z_m + cut.radius_m * np.sin(phi)])
+    ring = np.vstack([seg, arc])
+    x, y = ring[:, 0] - ring[0, 0], ring[:, 1] - ring[0, 1]
+    area = 0.5 * abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))))
+    across = float(np.sum(np.hypot(*np.diff(seg, axis=0).T)))
+    return across, float(cut.radius_m - d[inside].min()), area
+
+
+def conform_off(rim: CupRim, area_m2: float, head_radius_m: float,
+                rest_centre_m) -> RimCut | None:
+    """The rim worn by ``area_m2`` of meridional section into the head's shape.
+
+    Under microseparation the head rests on the edge in swing (its centre at
+    ``rest_centre_m``, pelvis frame: the most separated state on the edge) and
+    relocates across it as the load rises; the material it removes is that under its
+    own sphere.  hipdyn represents the worn edge by the head's circle (radius R_h) in
+    the meridional plane, centred at the rest centre and sunk into the edge towards
+    the rounding's centre line (along the contact normal) until the section it removes
+    is ``area_m2`` (:class:`RimCut`).  Nothing is fitted: the arc's junction with the
+    bearing sphere is a crest whose angle follows from R_h, R_c and the separation
+    (about ``|e|/R_c`` rad), where :func:`round_off`'s rounding is tangent.  None when
+    nothing is worn.
+    """
+    if area_m2 <= 0.0:
+        return None
+    from scipy.optimize import brentq
+
+    e = np.asarray(rest_centre_m, dtype=float)
+    z = float(e @ rim.axis)
+    c0 = np.array([float(np.linalg.norm(e - z * rim.axis)), z])
+    toward = np.array([rim.tube_radius_m, rim.tube_height_m]) - c0
+    toward /= np.linalg.norm(toward)
+
+    def cut(depth):
+        c = c0 + depth * toward
+        return RimCut(float(c[0]), float(c[1]), float(head_radius_m))
+
+    def excess(depth):
+        return cut(depth).section(rim)[2] - area_m2
+
+    top = MAX_ROUNDING_FACTOR * rim.edge_radius_m
+    if excess(top) <= 0.0:
+        return cut(top)
+    # the head touching the edge at the rest centre removes nothing; sunk by its
+    # elastic approach (µm) it may already reach inside: start the bracket at zero excess
+    low = 0.0
+    if excess(low) > 0.0:
+        return cut(low)
+    return cut(brentq(excess, low, top, xtol=1e-12))

@@ -50,8 +50,10 @@ from hipdyn.contact.rim import (
     BEYOND_EDGE,
     ON_EDGE,
     CupRim,
+    RimCut,
     RimLaw,
     edge_curvatures,
+    profile_points,
     rim_contact,
 )
 
@@ -132,23 +134,6 @@ def hertz_ellipse(curv_a: float, curv_b: float, force_N: float, estar_Pa: float
 
 # -- the band grid -------------------------------------------------------------------------
 
-def profile_points(rim: CupRim, s_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The cup's meridian profile at arc lengths s [m] from the tangent point.
-
-    Returns ``(ρ, z)`` [m]: distance from the axis and height along it, for the
-    sphere (s < 0), the edge's torus (0 ≤ s ≤ r_e θ_b) and the flat face beyond.
-    """
-    s = np.asarray(s_m, dtype=float)
-    rc, re, tb = rim.cup_radius_m, rim.edge_radius_m, rim.half_angle_rad
-    theta = tb + np.minimum(s, 0.0) / rc
-    beta = tb - np.clip(s / re, 0.0, tb)
-    beyond = np.maximum(s - re * tb, 0.0)
-    rho = np.where(s < 0.0, rc * np.sin(theta),
-                   rim.tube_radius_m - re * np.sin(beta) + beyond)
-    z = np.where(s < 0.0, rc * np.cos(theta), rim.tube_height_m - re * np.cos(beta))
-    return rho, z
-
-
 @dataclass
 class RimBand:
     """A grid of ``nx × ny`` rectangular cells on the rim, in developed coordinates.
@@ -162,6 +147,9 @@ class RimBand:
     half_length_m, half_width_m : float
         Half extents along the rim (x) and across the edge (y).
     nx, ny : int
+    cut : RimCut or None
+        The worn rim's conforming cut (:func:`hipdyn.contact.rim.conform_off`): the cells
+        it reaches lie on its arc.
     """
 
     rim: CupRim
@@ -171,6 +159,7 @@ class RimBand:
     half_width_m: float
     nx: int = RIM_CELLS_ALONG
     ny: int = RIM_CELLS_ACROSS
+    cut: RimCut | None = None
 
     @property
     def dx_m(self) -> float:
@@ -207,7 +196,8 @@ class RimBand:
         rho0 = float(profile_points(self.rim, np.array([self.centre_s_m]))[0][0])
         psi = self.x_m() / rho0
         radial = np.cos(psi)[:, None] * self.w + np.sin(psi)[:, None] * v      # (nx, 3)
-        return (z[None, :, None] * a + rho[None, :, None] * radial[:, None, :])
+        pts = z[None, :, None] * a + rho[None, :, None] * radial[:, None, :]
+        return pts if self.cut is None else self.cut.apply(a, pts)
 
     def load_weights(self, centre_m: np.ndarray) -> np.ndarray:
         """(nx, ny) each cell's share of the load along the contact normal, per ``dx dy``.
@@ -354,6 +344,8 @@ class RimSolver:
                                 else RIM_MAX_HALF_LENGTH)
         self._solvers: dict = {}
         self._warm = None
+        #: the worn rim's conforming cut (None: the rim's own profile)
+        self.cut: RimCut | None = None
 
     def _solver(self, dx, dy):
         key = (dx, dy)
@@ -398,10 +390,13 @@ class RimSolver:
         w = meridian_of(rim, e)
         gamma = max(gamma, 0.0) if status == ON_EDGE else 0.0
         touching = head_on_edge(rim, self.head_radius, gamma, w)
-        half_len, half_wid = window if window is not None else self.window(gamma, force_N)
         centre_s = rim.edge_radius_m * gamma
+        if self.cut is not None:
+            centre_s, touching = self._touch_cut(e, w)
+            gamma = min(max(centre_s / rim.edge_radius_m, 0.0), rim.half_angle_rad)
+        half_len, half_wid = window if window is not None else self.window(gamma, force_N)
         for _ in range(12):
-            band = RimBand(rim, w, centre_s, half_len, half_wid, self.nx, self.ny)
+            band = RimBand(rim, w, centre_s, half_len, half_wid, self.nx, self.ny, self.cut)
             # exact touching: the gap is ≥ 0 and vanishes at the contact point (not
             # necessarily a cell centre), so the approach is measured from touching
             gap = np.maximum(band.gap(touching, self.head_radius), 0.0)
@@ -426,6 +421,31 @@ class RimSolver:
         p = sol.pressure_Pa
         return RimSolution(band, sol, touching, gamma, bool(p[0].any() or p[-1].any()),
                            float(force_N))
+
+
+    def _touch_cut(self, centre_m: np.ndarray, w: np.ndarray) -> tuple[float, np.ndarray]:
+        """(profile arc length s*, touching head centre) on the cut rim for a head at e.
+
+        The worn profile has a crest, so the contact is found on it directly: the point
+        of the head's meridional profile nearest to the head sphere (a dense scan over the
+        band's reach, refined to a tenth of a micrometre), and the head moved along the
+        line through it until the rigid gap closes there.
+        """
+        rim, e = self.rim, np.asarray(centre_m, dtype=float)
+        lo, hi = -0.25 * rim.cup_radius_m, rim.edge_radius_m * rim.half_angle_rad + 1e-3
+        for _ in range(3):
+            s = np.linspace(lo, hi, 801)
+            rho, z = profile_points(rim, s)
+            pts = self.cut.apply(rim.axis, z[:, None] * rim.axis + rho[:, None] * w)
+            gap = np.linalg.norm(pts - e, axis=1) - self.head_radius
+            k = int(np.argmin(gap))
+            step = s[1] - s[0]
+            lo, hi = s[max(k - 1, 0)] - step, s[min(k + 1, len(s) - 1)] + step
+            if step < 1e-7:
+                break
+        p = pts[k]
+        u = (p - e) / np.linalg.norm(p - e)
+        return float(s[k]), e + float(gap[k]) * u
 
 
 # -- the force law for the dynamics ---------------------------------------------------------

@@ -323,7 +323,16 @@ class SolvedSchedule:
         severe_share = tuple(
             np.divide(r, inc, out=np.zeros_like(inc), where=inc > 0.0).clip(0.0, 1.0)
             for r, inc in zip(sev_inc, (inc_head, inc_cup), strict=True))
-        self.plan = self.updater.plan(mc_done, slide, float(inc_cup.max(initial=0.0)) * 1e12)
+        accuracy_rate = inc_cup
+        if self.case.microseparation.rim_wear_shape == "conforming":
+            # the conforming rim reads the rim rows' wear as one section (its area), not
+            # node by node: the crest's deposit jumps between neighbouring nodes as the
+            # cut deepens, and the largest node rate with it (7 <-> 120 um/Mc from one
+            # update to the next at 0.5 mm), which halved every interval until the run
+            # stalled.  The rate whose change the interval must resolve is the sphere's.
+            accuracy_rate = inc_cup * (1.0 - share[1])
+        self.plan = self.updater.plan(mc_done, slide,
+                                      float(accuracy_rate.max(initial=0.0)) * 1e12)
         if not self.case.wear.adaptive_interval:
             if self.plan.reason:
                 self.pending.append(("update interval", self.plan.reason))

@@ -36,7 +36,7 @@ import numpy as np
 
 from hipdyn.contact.gap import ContactGrid, closing_rates, gap_minimum, gap_on_grid
 from hipdyn.contact.halfspace import FoundationSolver, HalfSpaceSolver
-from hipdyn.contact.rim import ON_EDGE, CupRim, rim_contact, round_off
+from hipdyn.contact.rim import ON_EDGE, CupRim, RimCut, conform_off, rim_contact, round_off
 from hipdyn.contact.rim_nodes import band_nodes
 from hipdyn.contact.rim_solver import RimSolution, RimSolver
 from hipdyn.params import Case
@@ -51,7 +51,7 @@ from hipdyn.wear.kinematics import (  # noqa: F401  (re-exported: callers read t
 from hipdyn.wear.laws import WEAR_LAWS, Transition, cross_shear_ratio
 from hipdyn.wear.solve_chains import RowFields
 from hipdyn.wear.stability import node_spacing_m
-from hipdyn.wear.stripe_band import cycle_moments, rim_cross_shear
+from hipdyn.wear.stripe_band import cycle_moments, moment_band, rim_cross_shear
 from hipdyn.wear.surface import WornSurface
 
 #: pressure tolerance of the solves along a cycle, Σ|Δp|/Σp per iteration (looser than
@@ -143,6 +143,10 @@ class SolvedWear:
         #: the worn length along the rim [m] (set by each cycle with rim rows)
         self.rim_worn_length_m = 0.0
         self._rounded = (0, self.rim)        # (section key, the rim rounded by it)
+        #: where the head rests on the edge in swing (the most separated rim row of the
+        #: last cycle): the conforming worn rim's centre (rim_wear_shape)
+        self.rim_rest_centre_m = None
+        self._cut = (None, None)             # (key, the conforming cut)
         self.cells = int(cells)
         self.solve_every = max(1, int(solve_every))
         hertz = HertzContact.from_case(case)
@@ -270,6 +274,29 @@ class SolvedWear:
             self._rounded = (key, round_off(self.rim, area))
         return self._rounded[1]
 
+    def worn_cut(self) -> RimCut | None:
+        """The rim as the contact sees it with ``rim_wear_shape = "conforming"``: the
+        cup's rim-row wear section (as in :meth:`worn_rim`) cut into the edge by the
+        head's circle from where it rests on the edge (:func:`conform_off`)."""
+        volume = self.cup.rim_volume_m3
+        rest = self.rim_rest_centre_m
+        # the worn length along the rim from the cup's accumulated stripe (its moments'
+        # band: the wear so far, carried by the checkpoint), not the last cycle's band:
+        # that length, re-read each update, fed back through the section (volume /
+        # length) into the cut and the next band, and alternated by 4.3 <-> 7.9 mm from
+        # update to update after 3 Mc at 0.5 mm
+        moments = self.cup.stripe_moments
+        length = moment_band(moments)[0] if moments is not None and moments[0] > 0.0 \
+            else self.rim_worn_length_m
+        if volume <= 0.0 or length <= 0.0 or rest is None:
+            return None
+        area = volume / length
+        key = (round(area * 1e18), tuple(np.round(np.asarray(rest) * 1e9)))
+        if key != self._cut[0]:
+            self._cut = (key, conform_off(self.rim, area, self.case.geometry.head_radius_m,
+                                          rest))
+        return self._cut[1]
+
     def solve_rim(self, centre_m, force_N: float) -> RimSolution:
         """The rim band's pressure for a head centre e on the edge (the band solver).
 
@@ -279,10 +306,13 @@ class SolvedWear:
         rim rows wear carry that wear as ``rim_depth_m``, which the contact reads
         as the edge's rounding instead.
         """
-        rim = self.worn_rim()
+        conforming = self.case.microseparation.rim_wear_shape == "conforming"
+        rim = self.rim if conforming else self.worn_rim()
         if self._rim_solver is None or self._rim_solver.rim is not rim:
             self._rim_solver = RimSolver(rim, self.case.geometry.head_radius_m,
                                          self.estar, self.kef)
+        if conforming:
+            self._rim_solver.cut = self.worn_cut()
         start = time.perf_counter()
         res = self._rim_solver.solve(centre_m, force_N, tol=self.tol)
         self.solve_seconds += time.perf_counter() - start
@@ -437,6 +467,10 @@ class SolvedWear:
         edge = [kin.force_N[j] > MIN_FORCE_N and self.on_edge(kin.centre_m[j]) for j in range(m)]
         sphere = [j for j in range(m) if kin.force_N[j] > MIN_FORCE_N and not edge[j]]
         fields = RowFields(self, kin, sphere[::self.solve_every], grids)
+        on_rim = [j for j in range(m) if edge[j]]
+        if on_rim:
+            centres = np.asarray(kin.centre_m)[on_rim]
+            self.rim_rest_centre_m = centres[int(np.argmax(np.linalg.norm(centres, axis=1)))]
         for j in range(m):
             f = float(kin.force_N[j])
             if f <= MIN_FORCE_N:
