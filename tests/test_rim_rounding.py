@@ -199,3 +199,9 @@ def test_conforming_rim_cuts_the_worn_section_from_where_the_head_rests():
     again = solved.cycle(kin)
     assert solved._rim_solver.cut == cut and solved._rim_solver.rim is solved.rim
     assert again.stats["rim_peak_pressure_Pa"] < 0.5 * peak0
+    # once the cup carries a stripe, its band's length (the accumulated wear's, not the
+    # last cycle's) divides the volume: a uniform band 6 mm long
+    length = 6e-3
+    cup.stripe_moments = np.array([1.0, 0.0, 0.0, length ** 2 / 12, 1e-8 / 12, 0.0])
+    assert solved.worn_cut() == conform_off(rim, cup.rim_volume_m3 / length,
+                                            case.geometry.head_radius_m, rest)
