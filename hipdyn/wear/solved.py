@@ -304,7 +304,8 @@ class SolvedWear:
         ``rim_peak_pressure_MPa`` is the largest over the cycle).  The band lies on
         the worn rim (:meth:`worn_rim`) and reads no node depths: the nodes the
         rim rows wear carry that wear as ``rim_depth_m``, which the contact reads
-        as the edge's rounding instead.
+        as the edge's rounding instead (with ``rim_wear_shape = "conforming"``: the
+        unworn rim cut by :meth:`worn_cut`).
         """
         conforming = self.case.microseparation.rim_wear_shape == "conforming"
         rim = self.rim if conforming else self.worn_rim()
