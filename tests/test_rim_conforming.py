@@ -148,3 +148,24 @@ def test_no_cut_without_worn_section():
     rim = _rim()
     assert conform_off(rim, 0.0, R_HEAD, _rest(rim)) is None
     assert isinstance(conform_off(rim, 1e-9, R_HEAD, _rest(rim)), RimCut)
+
+
+def test_radial_depth_reaches_the_arc_along_each_radius():
+    """The depth the cut removes along a cup radius u: the point (R_c + h) u lies on the
+    cut's circle where the sphere point R_c u lies inside it, and h = 0 elsewhere."""
+    rim = _rim()
+    cut = conform_off(rim, 2e-7, R_HEAD, _rest(rim))
+    theta = np.linspace(0.0, rim.half_angle_rad, 20001)
+    u = np.column_stack([np.sin(theta), np.zeros_like(theta), np.cos(theta)])
+    h = cut.radial_depth_m(rim.axis, R_CUP, u)
+    inside = np.hypot(R_CUP * u[:, 0] - cut.rho_m, R_CUP * u[:, 2] - cut.z_m) < cut.radius_m
+    assert inside.any() and (~inside).any()
+    assert np.all(h[~inside] == 0.0)
+    p = (R_CUP + h[inside])[:, None] * u[inside]
+    np.testing.assert_allclose(np.hypot(p[:, 0] - cut.rho_m, p[:, 2] - cut.z_m), cut.radius_m,
+                               rtol=1e-12)
+    assert h.max() > 0.5 * cut.section(rim)[1]
+    # continuous at the crest: it starts from zero there
+    first = int(np.flatnonzero(inside)[0])
+    assert h[first] < 1e-3 * h.max()
+

@@ -172,6 +172,17 @@ def test_a_rerun_on_a_worn_cup_starts_at_the_worn_wall():
                                rtol=0, atol=1e-12)
 
 
+def _conforming_cycle():
+    """A cycle of rim rows on the level-5 founding pair with the conforming worn rim:
+    (case, head, cup, rim, kin, solved, its wear)."""
+    case = Case().replace(wear={"mesh_level": 5},
+                          microseparation={"rim_wear_shape": "conforming"})
+    head, cup = surfaces_for(case)
+    rim, _, kin = _edge_rows(case)
+    solved = SolvedWear(case, head, cup)
+    return case, head, cup, rim, kin, solved, solved.cycle(kin)
+
+
 def test_conforming_rim_cuts_the_worn_section_from_where_the_head_rests():
     """With ``rim_wear_shape = "conforming"`` the band lies on the unworn rim cut by the
     head's circle (conform_off of volume / worn length from the cycle's most separated
@@ -180,12 +191,7 @@ def test_conforming_rim_cuts_the_worn_section_from_where_the_head_rests():
     way back: tests/test_rim_conforming.py)."""
     from hipdyn.contact.rim import conform_off
 
-    case = Case().replace(wear={"mesh_level": 5},
-                          microseparation={"rim_wear_shape": "conforming"})
-    head, cup = surfaces_for(case)
-    rim, _, kin = _edge_rows(case)
-    solved = SolvedWear(case, head, cup)
-    wear = solved.cycle(kin)
+    case, _, cup, rim, kin, solved, wear = _conforming_cycle()
     assert solved.worn_cut() is None                 # nothing worn yet
     centres = np.asarray(kin.centre_m)
     rest = centres[np.argmax(np.linalg.norm(centres, axis=1))]
@@ -205,3 +211,32 @@ def test_conforming_rim_cuts_the_worn_section_from_where_the_head_rests():
     cup.stripe_moments = np.array([1.0, 0.0, 0.0, length ** 2 / 12, 1e-8 / 12, 0.0])
     assert solved.worn_cut() == conform_off(rim, cup.rim_volume_m3 / length,
                                             case.geometry.head_radius_m, rest)
+
+
+def test_sphere_rows_read_the_conforming_cut_in_the_cups_lookup():
+    """With the conforming rim the sphere rows' cup lookup is the worn nodes' grid plus the
+    cut's radial depth at each grid direction (the rim rows' wear stays out of the node
+    grid); with the default rounding it is the node grid itself."""
+    from hipdyn.contact.lookup import depth_lookup
+
+    case, head, cup, rim, _, solved, wear = _conforming_cycle()
+    assert solved._cup_grid() is cup.derived()["grid"]          # no cut yet
+    cup.add_depth(wear.cup_dh_m * 2e5, rim_share=wear.cup_rim_share)
+    cut = solved.worn_cut()
+    grid = solved._cup_grid()
+    assert not np.any(cup.derived()["grid"])                   # the nodes' grid: unworn
+    # along the rest centre's meridian, from the pole to the rim
+    w = solved.rim_rest_centre_m - (solved.rim_rest_centre_m @ rim.axis) * rim.axis
+    w /= np.linalg.norm(w)
+    theta = np.linspace(0.0, rim.half_angle_rad, 400)
+    u = np.cos(theta)[:, None] * rim.axis + np.sin(theta)[:, None] * w
+    looked = np.array([depth_lookup(grid, *x) for x in u])
+    exact = cut.radial_depth_m(rim.axis, case.geometry.cup_radius_m, u)
+    assert exact.max() > 10e-6
+    # bilinear on the 0.5° grid: within a grid step's change of the depth
+    step = math.radians(0.5) * case.geometry.cup_radius_m
+    slope = np.max(np.abs(np.diff(exact)) / np.diff(theta * case.geometry.cup_radius_m))
+    assert np.max(np.abs(looked - exact)) < slope * step
+    assert solved._cup_grid() is grid                           # cached for the cut
+    plain = SolvedWear(Case().replace(wear={"mesh_level": 5}), head, cup)
+    assert plain._cup_grid() is cup.derived()["grid"]

@@ -321,6 +321,21 @@ class RimCut:
                  + (self.rho_m + dr * scale)[..., None] * unit)
         return np.where(inside[..., None], moved, p)
 
+    def radial_depth_m(self, axis: np.ndarray, cup_radius_m: float,
+                       directions: np.ndarray) -> np.ndarray:
+        """Depth [m] the cut removes along the cup's radii ``directions`` (…, 3): from the
+        sphere ``R_c u`` out to the arc, 0 where the sphere point lies outside the circle
+        (the bearing sphere's part of the cut; the edge beyond it is not a sphere)."""
+        u = np.asarray(directions, dtype=float)
+        cz = u @ axis
+        sz = np.sqrt(np.clip(1.0 - cz * cz, 0.0, None))
+        b = sz * self.rho_m + cz * self.z_m
+        disc = b * b - (self.rho_m ** 2 + self.z_m ** 2 - self.radius_m ** 2)
+        t = b + np.sqrt(np.clip(disc, 0.0, None))
+        inside = ((cup_radius_m * sz - self.rho_m) ** 2 + (cup_radius_m * cz - self.z_m) ** 2
+                  < self.radius_m ** 2)
+        return np.where(inside & (disc > 0.0), np.clip(t - cup_radius_m, 0.0, None), 0.0)
+
     def section(self, rim: CupRim) -> tuple[float, float, float]:
         """(across [m], depth [m], area [m²]) of what the cut removed from ``rim``'s
         profile: the length of profile it spans, its deepest point along the
