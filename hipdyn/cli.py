@@ -384,14 +384,19 @@ def console() -> None:
     in-process, :func:`main` returns as before.
     """
     code = main()
+    _flush()
+    atexit._run_exitfuncs()
+    _flush()                           # what the exit handlers wrote
+    os._exit(code)
+
+
+def _flush() -> None:
     for stream in (sys.stdout, sys.stderr):
         try:
             if stream is not None:
                 stream.flush()
         except (OSError, ValueError):   # a closed pipe: nothing more can be said
             pass
-    atexit._run_exitfuncs()
-    os._exit(code)
 
 
 def _one_line(exc: BaseException) -> str:

@@ -8,6 +8,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -256,8 +258,12 @@ def test_a_failing_chain_hands_its_error_to_the_rows_reader(monkeypatch, threads
         fields.close()
 
 
+_GAIT_CSV = str(Path(__file__).resolve().parents[1] / "gait_data" / "iso14242-1.csv")
+
+
 @pytest.mark.parametrize(("argv", "code", "stream", "text"), [
     (["--version"], 0, "stdout", "hipdyn"),
+    (["gait", "show", "--gait", _GAIT_CSV], 0, "stdout", "ISO 14242-1:2002 walking"),
     (["gait", "show", "--gait", "no-such-gait.csv"], 2, "stderr", "hipdyn: error:"),
 ])
 def test_console_exits_with_mains_code_after_flushing_and_exit_handlers(tmp_path, argv, code,
@@ -273,14 +279,19 @@ def test_console_exits_with_mains_code_after_flushing_and_exit_handlers(tmp_path
     root = Path(__file__).resolve().parents[1]
     prog = ("import atexit, sys\n"
             "atexit.register(lambda: print('EXIT-HANDLER-RAN', file=sys.stderr))\n"
+            "atexit.register(lambda: print('EXIT-HANDLER-STDOUT'))\n"
             "sys.argv = ['hipdyn', *sys.argv[1:]]\n"
             "from hipdyn.cli import console\nconsole()\nprint('NOT REACHED')")
-    env = {**os.environ, "PYTHONPATH": str(root)}
+    # block-buffered output, as in a pipe without PYTHONUNBUFFERED: what is not flushed
+    # before os._exit is lost
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    env["PYTHONPATH"] = str(root)
     out = subprocess.run([sys.executable, "-c", prog, *argv], cwd=tmp_path, capture_output=True,
                          text=True, timeout=120, env=env)
     assert out.returncode == code, out.stderr
     assert text in getattr(out, stream)
     assert "EXIT-HANDLER-RAN" in out.stderr
+    assert "EXIT-HANDLER-STDOUT" in out.stdout
     assert "NOT REACHED" not in out.stdout
     module = subprocess.run([sys.executable, "-m", "hipdyn", *argv], cwd=tmp_path,
                             capture_output=True, text=True, timeout=120, env=env)

@@ -150,22 +150,47 @@ def test_no_cut_without_worn_section():
     assert isinstance(conform_off(rim, 1e-9, R_HEAD, _rest(rim)), RimCut)
 
 
-def test_radial_depth_reaches_the_arc_along_each_radius():
-    """The depth the cut removes along a cup radius u: the point (R_c + h) u lies on the
-    cut's circle where the sphere point R_c u lies inside it, and h = 0 elsewhere."""
-    rim = _rim()
-    cut = conform_off(rim, 2e-7, R_HEAD, _rest(rim))
-    theta = np.linspace(0.0, rim.half_angle_rad, 20001)
-    u = np.column_stack([np.sin(theta), np.zeros_like(theta), np.cos(theta)])
-    h = cut.radial_depth_m(rim.axis, R_CUP, u)
-    inside = np.hypot(R_CUP * u[:, 0] - cut.rho_m, R_CUP * u[:, 2] - cut.z_m) < cut.radius_m
-    assert inside.any() and (~inside).any()
-    assert np.all(h[~inside] == 0.0)
-    p = (R_CUP + h[inside])[:, None] * u[inside]
-    np.testing.assert_allclose(np.hypot(p[:, 0] - cut.rho_m, p[:, 2] - cut.z_m), cut.radius_m,
-                               rtol=1e-12)
-    assert h.max() > 0.5 * cut.section(rim)[1]
-    # continuous at the crest: it starts from zero there
-    first = int(np.flatnonzero(inside)[0])
-    assert h[first] < 1e-3 * h.max()
 
+@pytest.mark.parametrize(("separation", "area"), [(0.5e-3, 9e-7), (0.1e-3, 2e-6)])
+def test_a_deep_cut_is_found_whole(separation, area):
+    """A cut whose crest lies far into the bearing (−6 mm and beyond): its section is the
+    requested area (the profile is sampled from the pole) and the band's contact point is
+    the nearest point of a dense brute-force scan of the cut profile."""
+    rim = _rim()
+    rest = _rest(rim, separation)
+    cut = conform_off(rim, area, R_HEAD, rest)
+    s = np.linspace(-R_CUP * rim.half_angle_rad, 3e-3, 2_000_001)
+    unworn = _profile(rim, None, s)
+    dist = np.hypot(np.linalg.norm(unworn[:, :2], axis=1) - cut.rho_m, unworn[:, 2] - cut.z_m)
+    s_crest = s[int(np.flatnonzero(dist < cut.radius_m)[0])]
+    assert s_crest < -5e-3
+    # the area removed, independently: in polar coordinates about the circle's centre,
+    # ∫ (R² − r(φ)²)/2 dφ over the unworn profile points inside the circle
+    rho = np.linalg.norm(unworn[:, :2], axis=1)
+    phi = np.arctan2(unworn[:, 2] - cut.z_m, rho - cut.rho_m)
+    inside = dist < cut.radius_m
+    order = np.argsort(phi[inside])
+    removed = np.trapezoid(0.5 * (cut.radius_m ** 2 - dist[inside][order] ** 2),
+                           phi[inside][order])
+    assert removed == pytest.approx(area, rel=1e-3, abs=0)
+    solver = RimSolver(rim, R_HEAD, 2.0e11)
+    solver.cut = cut
+    centre = 0.6 * rest
+    s_touch, touching = solver._touch_cut(centre, np.array([1.0, 0.0, 0.0]))
+    pts = _profile(rim, cut, s)
+    k = int(np.argmin(np.linalg.norm(pts - centre, axis=1)))
+    assert s_touch == pytest.approx(s[k], abs=2e-6)
+    assert np.linalg.norm(pts - touching, axis=1).min() == pytest.approx(R_HEAD, abs=2e-8)
+
+
+def test_the_schedules_accuracy_rate_leaves_the_conforming_rims_nodes_out():
+    """The adaptive interval follows the cup's largest node increment; with the conforming
+    rim, the largest of its sphere rows' part (the rim rows' is read as one section)."""
+    from hipdyn.wear.schedule import accuracy_rate_m
+
+    inc = np.array([1e-9, 5e-9, 2e-9])
+    share = np.array([0.0, 1.0, 0.5])
+    assert accuracy_rate_m(Case(), inc, share) == 5e-9
+    conforming = Case().replace(microseparation={"rim_wear_shape": "conforming"})
+    assert accuracy_rate_m(conforming, inc, share) == pytest.approx(1e-9, rel=1e-12, abs=0)
+    assert accuracy_rate_m(conforming, np.zeros(0), np.zeros(0)) == 0.0

@@ -212,31 +212,3 @@ def test_conforming_rim_cuts_the_worn_section_from_where_the_head_rests():
     assert solved.worn_cut() == conform_off(rim, cup.rim_volume_m3 / length,
                                             case.geometry.head_radius_m, rest)
 
-
-def test_sphere_rows_read_the_conforming_cut_in_the_cups_lookup():
-    """With the conforming rim the sphere rows' cup lookup is the worn nodes' grid plus the
-    cut's radial depth at each grid direction (the rim rows' wear stays out of the node
-    grid); with the default rounding it is the node grid itself."""
-    from hipdyn.contact.lookup import depth_lookup
-
-    case, head, cup, rim, _, solved, wear = _conforming_cycle()
-    assert solved._cup_grid() is cup.derived()["grid"]          # no cut yet
-    cup.add_depth(wear.cup_dh_m * 2e5, rim_share=wear.cup_rim_share)
-    cut = solved.worn_cut()
-    grid = solved._cup_grid()
-    assert not np.any(cup.derived()["grid"])                   # the nodes' grid: unworn
-    # along the rest centre's meridian, from the pole to the rim
-    w = solved.rim_rest_centre_m - (solved.rim_rest_centre_m @ rim.axis) * rim.axis
-    w /= np.linalg.norm(w)
-    theta = np.linspace(0.0, rim.half_angle_rad, 400)
-    u = np.cos(theta)[:, None] * rim.axis + np.sin(theta)[:, None] * w
-    looked = np.array([depth_lookup(grid, *x) for x in u])
-    exact = cut.radial_depth_m(rim.axis, case.geometry.cup_radius_m, u)
-    assert exact.max() > 10e-6
-    # bilinear on the 0.5° grid: within a grid step's change of the depth
-    step = math.radians(0.5) * case.geometry.cup_radius_m
-    slope = np.max(np.abs(np.diff(exact)) / np.diff(theta * case.geometry.cup_radius_m))
-    assert np.max(np.abs(looked - exact)) < slope * step
-    assert solved._cup_grid() is grid                           # cached for the cut
-    plain = SolvedWear(Case().replace(wear={"mesh_level": 5}), head, cup)
-    assert plain._cup_grid() is cup.derived()["grid"]

@@ -321,21 +321,6 @@ class RimCut:
                  + (self.rho_m + dr * scale)[..., None] * unit)
         return np.where(inside[..., None], moved, p)
 
-    def radial_depth_m(self, axis: np.ndarray, cup_radius_m: float,
-                       directions: np.ndarray) -> np.ndarray:
-        """Depth [m] the cut removes along the cup's radii ``directions`` (…, 3): from the
-        sphere ``R_c u`` out to the arc, 0 where the sphere point lies outside the circle
-        (the bearing sphere's part of the cut; the edge beyond it is not a sphere)."""
-        u = np.asarray(directions, dtype=float)
-        cz = u @ axis
-        sz = np.sqrt(np.clip(1.0 - cz * cz, 0.0, None))
-        b = sz * self.rho_m + cz * self.z_m
-        disc = b * b - (self.rho_m ** 2 + self.z_m ** 2 - self.radius_m ** 2)
-        t = b + np.sqrt(np.clip(disc, 0.0, None))
-        inside = ((cup_radius_m * sz - self.rho_m) ** 2 + (cup_radius_m * cz - self.z_m) ** 2
-                  < self.radius_m ** 2)
-        return np.where(inside & (disc > 0.0), np.clip(t - cup_radius_m, 0.0, None), 0.0)
-
     def section(self, rim: CupRim) -> tuple[float, float, float]:
         """(across [m], depth [m], area [m²]) of what the cut removed from ``rim``'s
         profile: the length of profile it spans, its deepest point along the
@@ -360,15 +345,27 @@ def profile_points(rim: CupRim, s_m: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return rho, z
 
 
-def _profile_samples(rim: CupRim, reach_m: float, n: int = 6000) -> np.ndarray:
-    """(n, 2) points (ρ, z) of ``rim``'s profile from ``reach_m`` of arc inside the bearing
-    sphere, through the edge, to ``reach_m`` along the face."""
-    s = np.linspace(-reach_m, rim.edge_radius_m * rim.half_angle_rad + reach_m, n)
+#: how far along the face beyond the edge a cut's profile is sampled [m]
+FACE_REACH_M = 5e-3
+
+
+def profile_arc_m(rim: CupRim) -> tuple[float, float]:
+    """(s_pole, s_face): the profile arc lengths of the pole (the whole bearing sphere
+    lies between it and the tangent point, s = 0) and of :data:`FACE_REACH_M` along the
+    face beyond the edge."""
+    return (-rim.cup_radius_m * rim.half_angle_rad,
+            rim.edge_radius_m * rim.half_angle_rad + FACE_REACH_M)
+
+
+def _profile_samples(rim: CupRim, n: int = 20000) -> np.ndarray:
+    """(n, 2) points (ρ, z) of ``rim``'s profile from the pole through the edge onto the
+    face (:func:`profile_arc_m`): a cut however deep lies inside it."""
+    s = np.linspace(*profile_arc_m(rim), n)
     return np.column_stack(profile_points(rim, s))
 
 
 def _cut_section(rim: CupRim, cut: RimCut) -> tuple[float, float, float]:
-    prof = _profile_samples(rim, 0.5 * rim.cup_radius_m)
+    prof = _profile_samples(rim)
     d = np.hypot(prof[:, 0] - cut.rho_m, prof[:, 1] - cut.z_m)
     inside = np.flatnonzero(d < cut.radius_m)
     if inside.size < 2:
@@ -423,9 +420,7 @@ def conform_off(rim: CupRim, area_m2: float, head_radius_m: float,
     top = MAX_ROUNDING_FACTOR * rim.edge_radius_m
     if excess(top) <= 0.0:
         return cut(top)
-    # the head touching the edge at the rest centre removes nothing; sunk by its
-    # elastic approach (µm) it may already reach inside: start the bracket at zero excess
-    low = 0.0
-    if excess(low) > 0.0:
-        return cut(low)
+    # the rest centre (the dynamics' penetrating one) may already reach µm into the edge:
+    # the bracket starts with the circle drawn back clear of it
+    low = -rim.edge_radius_m
     return cut(brentq(excess, low, top, xtol=1e-12))

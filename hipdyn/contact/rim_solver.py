@@ -53,6 +53,7 @@ from hipdyn.contact.rim import (
     RimCut,
     RimLaw,
     edge_curvatures,
+    profile_arc_m,
     profile_points,
     rim_contact,
 )
@@ -427,14 +428,15 @@ class RimSolver:
         """(profile arc length s*, touching head centre) on the cut rim for a head at e.
 
         The worn profile has a crest, so the contact is found on it directly: the point
-        of the head's meridional profile nearest to the head sphere (a dense scan over the
-        band's reach, refined to a tenth of a micrometre), and the head moved along the
-        line through it until the rigid gap closes there.
+        of the cut cup's meridional profile (in the head centre's half-plane) nearest to
+        the head sphere, by a scan of the whole profile from the pole onto the face
+        refined to below a tenth of a micrometre, and the head moved along the line
+        through it until the rigid gap closes there.
         """
         rim, e = self.rim, np.asarray(centre_m, dtype=float)
-        lo, hi = -0.25 * rim.cup_radius_m, rim.edge_radius_m * rim.half_angle_rad + 1e-3
-        for _ in range(3):
-            s = np.linspace(lo, hi, 801)
+        lo, hi = profile_arc_m(rim)        # the whole profile: a deep cut's crest too
+        for _ in range(4):
+            s = np.linspace(lo, hi, 1601)
             rho, z = profile_points(rim, s)
             pts = self.cut.apply(rim.axis, z[:, None] * rim.axis + rho[:, None] * w)
             gap = np.linalg.norm(pts - e, axis=1) - self.head_radius

@@ -104,6 +104,22 @@ class WearSchedule(Protocol):
     def restore(self, state: dict, measured: list) -> None: ...
 
 
+def accuracy_rate_m(case: Case, inc_cup_m: np.ndarray, rim_share_cup: np.ndarray) -> float:
+    """The per-cycle depth [m] whose change between updates the adaptive interval must
+    resolve: the cup's largest node increment, or with the conforming worn rim
+    (``microseparation.rim_wear_shape``) the largest of its sphere rows' part.
+
+    The conforming rim reads the rim rows' wear as one section (its area), not node by
+    node: the crest's deposit jumps between neighbouring nodes as the cut deepens, and the
+    largest node rate with it (7 <-> 120 um/Mc from one update to the next at 0.5 mm),
+    which halved every interval until a 5-Mc run stalled at 3.62 Mc.
+    """
+    rate = np.asarray(inc_cup_m, dtype=float)
+    if case.microseparation.rim_wear_shape == "conforming":
+        rate = rate * (1.0 - np.asarray(rim_share_cup, dtype=float))
+    return float(rate.max(initial=0.0))
+
+
 def fixed_updates(case: Case) -> int:
     """Geometry updates of a fixed-ΔN run (1 without wear)."""
     w = case.wear
@@ -323,16 +339,8 @@ class SolvedSchedule:
         severe_share = tuple(
             np.divide(r, inc, out=np.zeros_like(inc), where=inc > 0.0).clip(0.0, 1.0)
             for r, inc in zip(sev_inc, (inc_head, inc_cup), strict=True))
-        accuracy_rate = inc_cup
-        if self.case.microseparation.rim_wear_shape == "conforming":
-            # the conforming rim reads the rim rows' wear as one section (its area), not
-            # node by node: the crest's deposit jumps between neighbouring nodes as the
-            # cut deepens, and the largest node rate with it (7 <-> 120 um/Mc from one
-            # update to the next at 0.5 mm), which halved every interval until the run
-            # stalled.  The rate whose change the interval must resolve is the sphere's.
-            accuracy_rate = inc_cup * (1.0 - share[1])
         self.plan = self.updater.plan(mc_done, slide,
-                                      float(accuracy_rate.max(initial=0.0)) * 1e12)
+                                      accuracy_rate_m(self.case, inc_cup, share[1]) * 1e12)
         if not self.case.wear.adaptive_interval:
             if self.plan.reason:
                 self.pending.append(("update interval", self.plan.reason))

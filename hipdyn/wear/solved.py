@@ -297,30 +297,6 @@ class SolvedWear:
                                           rest))
         return self._cut[1]
 
-    def _cup_grid(self) -> np.ndarray:
-        """The cup's depth lookup for the sphere rows: its worn nodes' (rim rows' wear
-        left out), plus, with the conforming rim, the depth the cut removes from the
-        bearing sphere (a sphere row whose patch reaches the crest then bears on it)."""
-        derived = self.cup.derived()
-        grid = derived["grid"]
-        if self.case.microseparation.rim_wear_shape != "conforming":
-            return grid
-        cut = self.worn_cut()
-        if cut is None:
-            return grid
-        key = (derived["key"], cut)
-        cached = self._rim_cache.get("cut_grid")
-        if cached is None or cached[0] != key:
-            n_lat, n_lon = grid.shape[0] - 1, grid.shape[1] - 1
-            lat = np.linspace(-0.5 * np.pi, 0.5 * np.pi, n_lat + 1)[:, None]
-            lon = np.linspace(-np.pi, np.pi, n_lon + 1)[None, :]
-            u = np.stack(np.broadcast_arrays(np.cos(lat) * np.cos(lon),
-                                             np.cos(lat) * np.sin(lon), np.sin(lat)), axis=-1)
-            depth = cut.radial_depth_m(self.rim.axis, self.case.geometry.cup_radius_m, u)
-            cached = (key, np.ascontiguousarray(grid + depth))
-            self._rim_cache["cut_grid"] = cached
-        return cached[1]
-
     def solve_rim(self, centre_m, force_N: float) -> RimSolution:
         """The rim band's pressure for a head centre e on the edge (the band solver).
 
@@ -420,7 +396,7 @@ class SolvedWear:
         """Wear per cycle on both surfaces for the kinematics ``kin`` on the current geometry."""
         g = self.case.geometry
         head, cup = self.head, self.cup
-        grids = (self._cup_grid(), head.derived()["grid"])
+        grids = (cup.derived()["grid"], head.derived()["grid"])
         nh, nc = len(head.depth_m), len(cup.depth_m)
         dh_head, dh_cup = np.zeros(nh), np.zeros(nc)     # Σ p |v| dt first [Pa·m]
         sl_head, sl_cup = np.zeros(nh), np.zeros(nc)
