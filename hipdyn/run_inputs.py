@@ -45,6 +45,22 @@ def gait_warnings(gait: GaitCycle) -> list[str]:
     return out
 
 
+def case_warnings(case: Case) -> list[str]:
+    """Caveats about a legal case whose options are experimental or have no effect (for the
+    summary)."""
+    out = []
+    ms = case.microseparation
+    if ms.rim_wear_shape == "conforming":
+        if not ms.enabled:
+            out.append("microseparation.rim_wear_shape = 'conforming' has no effect without "
+                       "microseparation (microseparation.displacement_m = 0)")
+        else:
+            out.append("microseparation.rim_wear_shape = 'conforming' is experimental: its "
+                       "crest never rounds off, and over 5 Mc its rim wear rate rises instead "
+                       "of settling (docs/edge_loading.md, section 12)")
+    return out
+
+
 def check_run_inputs(case: Case, gait: GaitCycle) -> None:
     """Refuse a case/gait pair that would take absurd time or memory (one line each).
 

@@ -40,7 +40,13 @@ from hipdyn.results import (
     SUMMARY_FILE,
     TIMESERIES_FILE,
 )
-from hipdyn.run_inputs import check_resumable, check_run_inputs, gait_warnings, with_saved_gait
+from hipdyn.run_inputs import (
+    case_warnings,
+    check_resumable,
+    check_run_inputs,
+    gait_warnings,
+    with_saved_gait,
+)
 from hipdyn.simulate import CycleResult, Simulation
 from hipdyn.units import CYCLES_PER_MC
 from hipdyn.wear.guards import NO_GEOMETRY_CHECK, add_warnings, geometry_check, guard_warnings
@@ -254,7 +260,7 @@ class CaseRunner:
 
     def _start(self, resume: bool) -> RunState:
         """The state to start from (a new run writes its inputs, a resumed one is checked)."""
-        st = RunState(warnings=gait_warnings(self.gait))
+        st = RunState(warnings=gait_warnings(self.gait) + case_warnings(self.case))
         if resume:
             ckpt = self.out / CHECKPOINT_FILE
             z = (read_checkpoint(ckpt, len(self.head.depth_m), len(self.cup.depth_m))
@@ -271,7 +277,8 @@ class CaseRunner:
         return st
 
     def _restore(self, z: dict) -> RunState:
-        st = restore_state(z, self.head, self.cup, gait_warnings(self.gait))
+        st = restore_state(z, self.head, self.cup,
+                           gait_warnings(self.gait) + case_warnings(self.case))
         if st.update <= 0 or self.schedule.done(st.mc_done, st.update) or not st.measured:
             raise ResultsError(f"{self.out / CHECKPOINT_FILE}: the checkpoint is at update "
                                f"{st.update} ({st.mc_done:g} Mc); it does not belong to this "

@@ -194,3 +194,16 @@ def test_the_schedules_accuracy_rate_leaves_the_conforming_rims_nodes_out():
     conforming = Case().replace(microseparation={"rim_wear_shape": "conforming"})
     assert accuracy_rate_m(conforming, inc, share) == pytest.approx(1e-9, rel=1e-12, abs=0)
     assert accuracy_rate_m(conforming, np.zeros(0), np.zeros(0)) == 0.0
+
+
+def test_the_conforming_rim_is_announced_as_experimental_or_without_effect():
+    """A run with the conforming rim says it is experimental (the summary's warnings); set
+    without microseparation it says it has no effect; the default says nothing."""
+    from hipdyn.run_inputs import case_warnings
+
+    assert case_warnings(Case()) == []
+    idle = case_warnings(Case().replace(microseparation={"rim_wear_shape": "conforming"}))
+    assert len(idle) == 1 and "no effect" in idle[0]
+    on = case_warnings(Case().replace(microseparation={"rim_wear_shape": "conforming",
+                                                        "displacement_m": 0.5e-3}))
+    assert len(on) == 1 and "experimental" in on[0] and "section 12" in on[0]
