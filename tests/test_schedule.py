@@ -116,3 +116,35 @@ def test_a_run_on_two_threads_is_the_run_on_one(tmp_path, iso_gait, monkeypatch)
             assert s2[key] == value, key
     for side in ("head", "cup"):
         np.testing.assert_array_equal(r1.wear[side].depth_m, r2.wear[side].depth_m)
+
+
+@pytest.mark.slow
+def test_a_conforming_rim_run_resumes_into_the_uninterrupted_numbers(tmp_path, iso_gait,
+                                                                    monkeypatch):
+    """microseparation with the conforming worn rim (its cut rebuilt from the checkpointed
+    rim volume and stripe moments and the measured cycle's rest row): killed in its third
+    update and resumed, it ends with the numbers of an uninterrupted run."""
+    from hipdyn import runner
+
+    case = Case().replace(
+        wear={"mesh_level": 5, "horizon_Mc": 0.3, "update_interval_Mc": 0.1,
+              "adaptive_interval": False},
+        microseparation={"displacement_m": 0.5e-3, "rim_wear_shape": "conforming"})
+    whole = run_case(case, iso_gait, tmp_path / "whole")
+    calls = {"n": 0}
+    update = runner.CaseRunner._update
+
+    def killed_in_the_third(self, st):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return update(self, st)
+
+    monkeypatch.setattr(runner.CaseRunner, "_update", killed_in_the_third)
+    with pytest.raises(KeyboardInterrupt):
+        run_case(case, iso_gait, tmp_path / "resumed")
+    monkeypatch.setattr(runner.CaseRunner, "_update", update)
+    resumed = run_case(case, iso_gait, tmp_path / "resumed", resume=True)
+    assert whole["rim_peak_pressure_MPa"] > 4000.0          # the crest was in the contact
+    for key in ("volumetric_wear_total_mm3", "linear_wear_cup_um", "rim_peak_pressure_MPa"):
+        assert resumed[key] == pytest.approx(whole[key], rel=1e-12, abs=0), key
