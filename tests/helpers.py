@@ -203,3 +203,21 @@ def cycles_with_switch(case, kin, switch: str, *, cells: int, solve_every: int) 
         setattr(solver, switch, on)
         out.append((solver.cycle(kin), head, cup))
     return out
+
+
+def kill_in_update(monkeypatch, n: int):
+    """Make the n-th ``CaseRunner._update`` call raise KeyboardInterrupt (a SIGINT in the
+    middle of that update); returns a function that puts the real update back."""
+    import hipdyn.runner as runner
+
+    original = runner.CaseRunner._update
+    calls = {"n": 0}
+
+    def killed(self, st):
+        calls["n"] += 1
+        if calls["n"] == n:
+            raise KeyboardInterrupt
+        return original(self, st)
+
+    monkeypatch.setattr(runner.CaseRunner, "_update", killed)
+    return lambda: monkeypatch.setattr(runner.CaseRunner, "_update", original)

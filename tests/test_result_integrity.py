@@ -199,22 +199,13 @@ def test_resume_without_a_checkpoint_starts_from_scratch(two_updates, reference,
 
 @pytest.mark.slow
 def test_resume_continues_from_the_checkpoint(two_updates, reference, tmp_path, monkeypatch):
-    import hipdyn.runner as runner
+    from helpers import kill_in_update
 
     out = tmp_path / "run"
-    original = runner.CaseRunner._update
-    calls = {"n": 0}
-
-    def killed(self, st):
-        calls["n"] += 1
-        if calls["n"] == 2:
-            raise KeyboardInterrupt
-        return original(self, st)
-
-    monkeypatch.setattr(runner.CaseRunner, "_update", killed)
+    restore = kill_in_update(monkeypatch, 2)
     with pytest.raises(KeyboardInterrupt):
         run_case(two_updates, iso14242_1(), out)
-    monkeypatch.setattr(runner.CaseRunner, "_update", original)
+    restore()
     assert read_state(out)["update"] == 1
     proc = hipdyn("run", "--resume", out, "--quiet")
     assert proc.returncode == 0, proc.stderr

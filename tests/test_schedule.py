@@ -74,23 +74,14 @@ def test_warmup_cycles_record_no_wear(small_result_dir, small_case):
 def test_resume_before_the_cut_last_update(tmp_path, iso_gait, monkeypatch):
     """A run of 0.025 Mc in 0.01 Mc updates killed after its second update resumes into
     the cut third one and ends with the numbers of an uninterrupted run."""
-    from hipdyn import runner
+    from helpers import kill_in_update
 
     case = _case(horizon_Mc=0.025)
     whole = run_case(case, iso_gait, tmp_path / "whole")
-    calls = {"n": 0}
-    update = runner.CaseRunner._update
-
-    def killed_in_the_third(self, st):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt  # as a SIGINT in the middle of the last update
-        return update(self, st)
-
-    monkeypatch.setattr(runner.CaseRunner, "_update", killed_in_the_third)
+    restore = kill_in_update(monkeypatch, 3)     # a SIGINT in the middle of the last update
     with pytest.raises(KeyboardInterrupt):
         run_case(case, iso_gait, tmp_path / "resumed")
-    monkeypatch.setattr(runner.CaseRunner, "_update", update)
+    restore()
     resumed = run_case(case, iso_gait, tmp_path / "resumed", resume=True)
     assert resumed["mc_predicted"] == pytest.approx(0.025, rel=1e-12, abs=0)
     for key in ("volumetric_wear_total_mm3", "linear_wear_cup_um"):
@@ -124,26 +115,17 @@ def test_a_conforming_rim_run_resumes_into_the_uninterrupted_numbers(tmp_path, i
     """microseparation with the conforming worn rim (its cut rebuilt from the checkpointed
     rim volume and stripe moments and the measured cycle's rest row): killed in its third
     update and resumed, it ends with the numbers of an uninterrupted run."""
-    from hipdyn import runner
+    from helpers import kill_in_update
 
     case = Case().replace(
         wear={"mesh_level": 5, "horizon_Mc": 0.3, "update_interval_Mc": 0.1,
               "adaptive_interval": False},
         microseparation={"displacement_m": 0.5e-3, "rim_wear_shape": "conforming"})
     whole = run_case(case, iso_gait, tmp_path / "whole")
-    calls = {"n": 0}
-    update = runner.CaseRunner._update
-
-    def killed_in_the_third(self, st):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return update(self, st)
-
-    monkeypatch.setattr(runner.CaseRunner, "_update", killed_in_the_third)
+    restore = kill_in_update(monkeypatch, 3)
     with pytest.raises(KeyboardInterrupt):
         run_case(case, iso_gait, tmp_path / "resumed")
-    monkeypatch.setattr(runner.CaseRunner, "_update", update)
+    restore()
     resumed = run_case(case, iso_gait, tmp_path / "resumed", resume=True)
     assert whole["rim_peak_pressure_MPa"] > 4000.0          # the crest was in the contact
     for key in ("volumetric_wear_total_mm3", "linear_wear_cup_um", "rim_peak_pressure_MPa"):
