@@ -235,12 +235,15 @@ def stripe(o: RunOutcome, s: dict):
         return {}, []
     # the worn rim the contact read: the edge rounded off by the cup's rim volume over
     # the band's worn length along the rim (SolvedWear.worn_rim)
-    length_m = float((o.history[-1] if o.history else {}).get("rim_worn_length_mm", 0.0)) * 1e-3
+    last = o.history[-1] if o.history else {}
+    length_m = float(last.get("rim_worn_length_mm", 0.0)) * 1e-3
     rim = worn = None
     if length_m > 0.0 and o.cup.rim_volume_m3 > 0.0:
         rim = CupRim.of(o.case.geometry)
         worn = round_off(rim, o.cup.rim_volume_m3 / length_m)
-    return stripe_summary(o.head, o.cup, rim, worn), []
+    # the conforming worn rim: the cut's span across the edge instead of the rounding's
+    across = float(last.get("rim_cut_across_mm", 0.0)) * 1e-3
+    return stripe_summary(o.head, o.cup, rim, worn, cup_across_m=across or None), []
 
 
 PROVIDERS = (run_figures, edge_loading, tracks, lubrication, vibration, impingement,

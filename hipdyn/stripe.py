@@ -83,14 +83,16 @@ def stripe_figures(directions: np.ndarray, areas_m2: np.ndarray, rim_depth_m: np
     return length, width, float(np.max(rim_depth_m))
 
 
-def stripe_summary(head, cup, rim=None, worn_rim=None) -> dict[str, float]:
+def stripe_summary(head, cup, rim=None, worn_rim=None,
+                   cup_across_m: float | None = None) -> dict[str, float]:
     """``stripe_{head,cup}_{length,width}_mm`` and ``stripe_{head,cup}_depth_um`` of two
     worn surfaces (:class:`hipdyn.wear.surface.WornSurface`); 0 without rim wear.
 
     A surface whose resolved moments (``stripe_moments``) carry at least
     :data:`RESOLVED_SHARE` of its rim volume gets the resolved figures of the module
     docstring, the cup's width and depth from ``rim`` rounded off to ``worn_rim``
-    (:class:`hipdyn.contact.rim.CupRim`, both given); otherwise the node-based ones.
+    (:class:`hipdyn.contact.rim.CupRim`, both given), or from ``cup_across_m``, the span
+    across the edge of the conforming rim's cut; otherwise the node-based ones.
     """
     out: dict[str, float] = {}
     for name, surf in (("head", head), ("cup", cup)):
@@ -102,7 +104,10 @@ def stripe_summary(head, cup, rim=None, worn_rim=None) -> dict[str, float]:
         if volume > 0.0 and moments[0] >= RESOLVED_SHARE * volume:
             length, width, _, _ = moment_band(moments)
             depth = volume / (length * width) if length * width > 0 else 0.0
-            if name == "cup" and rim is not None and worn_rim is not None:
+            if name == "cup" and cup_across_m:
+                width = cup_across_m
+                depth = volume / (length * cup_across_m) if length > 0.0 else 0.0
+            elif name == "cup" and rim is not None and worn_rim is not None:
                 across, area = rounding_section(rim, worn_rim)
                 if area > 0.0:
                     # the band across the edge the rounding removed, as long as the wear's

@@ -207,3 +207,22 @@ def test_the_conforming_rim_is_announced_as_experimental_or_without_effect():
     on = case_warnings(Case().replace(microseparation={"rim_wear_shape": "conforming",
                                                         "displacement_m": 0.5e-3}))
     assert len(on) == 1 and "experimental" in on[0] and "section 12" in on[0]
+
+
+def test_the_cups_stripe_spans_the_conforming_cut_across_the_edge():
+    """With the conforming rim the summary's cup stripe is as wide as the cut's span across
+    the edge, and as deep as the rim volume over length × that span (L W D = V)."""
+    from types import SimpleNamespace
+
+    from hipdyn.stripe import stripe_summary
+
+    length, width = 6e-3, 1e-3
+    moments = np.array([1.0, 0.0, 0.0, length ** 2 / 12, width ** 2 / 12, 0.0])
+    surf = SimpleNamespace(stripe_moments=moments, rim_volume_m3=1.0)
+    out = stripe_summary(surf, surf, cup_across_m=2.5e-3)
+    assert out["stripe_cup_width_mm"] == pytest.approx(2.5, rel=1e-12, abs=0)
+    assert out["stripe_cup_depth_um"] == pytest.approx(1.0 / (length * 2.5e-3) * 1e6,
+                                                       rel=1e-12, abs=0)
+    # the head keeps its own band
+    assert out["stripe_head_width_mm"] == pytest.approx(width * 1e3, rel=1e-9, abs=0)
+    assert out["stripe_cup_length_mm"] == pytest.approx(length * 1e3, rel=1e-9, abs=0)
