@@ -234,7 +234,7 @@ def stripe(o: RunOutcome, s: dict):
     if not o.wear:
         return {}, []
     # the worn rim the contact read: the edge rounded off by the cup's rim volume over
-    # the band's worn length along the rim (SolvedWear.worn_rim)
+    # the band's worn length along the rim (hipdyn.wear.worn_rim.WornRim.rounded)
     last = o.history[-1] if o.history else {}
     length_m = float(last.get("rim_worn_length_mm", 0.0)) * 1e-3
     rim = worn = None

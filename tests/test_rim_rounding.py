@@ -107,7 +107,7 @@ def test_rim_rows_wear_is_the_rims_and_rounds_the_edge():
     peak0 = wear.stats["rim_peak_pressure_Pa"]
     cup.add_depth(wear.cup_dh_m * 2e5, rim_share=wear.cup_rim_share)
     head.add_depth(wear.head_dh_m * 2e5, rim_share=wear.head_rim_share)
-    worn = solved.worn_rim()
+    worn = solved.worn.rounded()
     expected = round_off(rim, cup.rim_volume_m3 / length)
     assert worn.edge_radius_m == pytest.approx(expected.edge_radius_m, rel=1e-12, abs=0)
     assert worn.edge_radius_m > 1.01 * rim.edge_radius_m
@@ -192,13 +192,13 @@ def test_conforming_rim_cuts_the_worn_section_from_where_the_head_rests():
     from hipdyn.contact.rim import conform_off
 
     case, _, cup, rim, kin, solved, wear = _conforming_cycle()
-    assert solved.worn_cut() is None                 # nothing worn yet
+    assert solved.worn.cut() is None                 # nothing worn yet
     centres = np.asarray(kin.centre_m)
     rest = centres[np.argmax(np.linalg.norm(centres, axis=1))]
-    np.testing.assert_array_equal(solved.rim_rest_centre_m, rest)
+    np.testing.assert_array_equal(solved.worn.rest_centre_m, rest)
     peak0 = wear.stats["rim_peak_pressure_Pa"]
     cup.add_depth(wear.cup_dh_m * 2e5, rim_share=wear.cup_rim_share)
-    cut = solved.worn_cut()
+    cut = solved.worn.cut()
     expected = conform_off(rim, cup.rim_volume_m3 / solved.rim_worn_length_m,
                            case.geometry.head_radius_m, rest)
     assert cut == expected
@@ -209,6 +209,6 @@ def test_conforming_rim_cuts_the_worn_section_from_where_the_head_rests():
     # last cycle's) divides the volume: a uniform band 6 mm long
     length = 6e-3
     cup.stripe_moments = np.array([1.0, 0.0, 0.0, length ** 2 / 12, 1e-8 / 12, 0.0])
-    assert solved.worn_cut() == conform_off(rim, cup.rim_volume_m3 / length,
+    assert solved.worn.cut() == conform_off(rim, cup.rim_volume_m3 / length,
                                             case.geometry.head_radius_m, rest)
 

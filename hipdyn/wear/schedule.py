@@ -358,11 +358,6 @@ class SolvedSchedule:
         return Step(inc_head, inc_cup, self.plan.interval_Mc, share, creep_m, severe_share,
                     (stripe_head / n, stripe_cup / n))
 
-    def _cut_across_m(self) -> float:
-        cut = (self.solver.worn_cut()
-               if self.case.microseparation.rim_wear_shape == "conforming" else None)
-        return cut.section(self.solver.rim)[0] if cut is not None else 0.0
-
     def history_fields(self) -> dict:
         """Columns of wear_history.csv that only the solved schedule has."""
         cw, plan, k = self.cycle_wear, self.plan, self.case.material.cup_wear_factor_m2_per_N
@@ -381,7 +376,7 @@ class SolvedSchedule:
             "rim_worn_length_mm": self.solver.rim_worn_length_m * 1e3,
             # the conforming worn rim (rim_wear_shape): the profile length its cut spans
             # across the edge (0: no cut)
-            "rim_cut_across_mm": self._cut_across_m() * 1e3,
+            "rim_cut_across_mm": self.solver.worn.cut_across_m() * 1e3,
             "contact_radius_at_peak_load_mm": cw.stats["contact_radius_at_peak_m"] * 1e3,
             "elastic_approach_at_peak_load_um": cw.stats["approach_at_peak_m"] * 1e6,
             "contact_grid_half_width_mm": self.solver.half_width * 1e3,

@@ -36,7 +36,7 @@ import numpy as np
 
 from hipdyn.contact.gap import ContactGrid, closing_rates, gap_minimum, gap_on_grid
 from hipdyn.contact.halfspace import FoundationSolver, HalfSpaceSolver
-from hipdyn.contact.rim import ON_EDGE, CupRim, RimCut, conform_off, rim_contact, round_off
+from hipdyn.contact.rim import ON_EDGE, rim_contact
 from hipdyn.contact.rim_nodes import band_nodes
 from hipdyn.contact.rim_solver import RimSolution, RimSolver
 from hipdyn.params import Case
@@ -51,8 +51,9 @@ from hipdyn.wear.kinematics import (  # noqa: F401  (re-exported: callers read t
 from hipdyn.wear.laws import WEAR_LAWS, Transition, cross_shear_ratio
 from hipdyn.wear.solve_chains import RowFields
 from hipdyn.wear.stability import node_spacing_m
-from hipdyn.wear.stripe_band import cycle_moments, moment_band, rim_cross_shear
+from hipdyn.wear.stripe_band import cycle_moments, rim_cross_shear
 from hipdyn.wear.surface import WornSurface
+from hipdyn.wear.worn_rim import WornRim
 
 #: pressure tolerance of the solves along a cycle, Σ|Δp|/Σp per iteration (looser than
 #: the tests' 1e-6: against 1e-5 at every row, 1e-3 at every 8th row changed one cycle's
@@ -135,18 +136,13 @@ class SolvedWear:
         from hipdyn.contact.laws import HertzContact, foundation_modulus
 
         self.case, self.head, self.cup = case, head, cup
-        self.rim = CupRim.of(case.geometry)
+        #: the rim as the band contact reads it once worn (hipdyn.wear.worn_rim)
+        self.worn = WornRim(case, cup)
+        self.rim = self.worn.rim
         self._rim_args = self.rim.as_tuple()
         self._rim_solver = None
         self._rim_cache: dict = {}
         self.rim_solves = 0
-        #: the worn length along the rim [m] (set by each cycle with rim rows)
-        self.rim_worn_length_m = 0.0
-        self._rounded = (0, self.rim)        # (section key, the rim rounded by it)
-        #: where the head rests on the edge in swing (the most separated rim row of the
-        #: last cycle): the conforming worn rim's centre (rim_wear_shape)
-        self.rim_rest_centre_m = None
-        self._cut = (None, None)             # (key, the conforming cut)
         self.cells = int(cells)
         self.solve_every = max(1, int(solve_every))
         hertz = HertzContact.from_case(case)
@@ -257,63 +253,30 @@ class SolvedWear:
                              *self._rim_args)[0]
         return status == ON_EDGE
 
-    def worn_rim(self) -> CupRim:
-        """The rim as the contact sees it: rounded off by the cup's rim-row wear.
+    @property
+    def rim_worn_length_m(self) -> float:
+        """The worn length along the rim [m] (:attr:`WornRim.worn_length_m`)."""
+        return self.worn.worn_length_m
 
-        The cup's volume worn on the rim edge, over the worn length along the rim
-        (the last cycle's band: ``∫q dx / max q`` of its line load q), is the
-        meridional section the edge has lost; :func:`hipdyn.contact.rim.round_off`
-        turns it into the rounding radius whose profile lies that far inside.
-        """
-        volume = self.cup.rim_volume_m3
-        if volume <= 0.0 or self.rim_worn_length_m <= 0.0:
-            return self.rim
-        area = volume / self.rim_worn_length_m
-        key = round(area * 1e18)
-        if key != self._rounded[0]:
-            self._rounded = (key, round_off(self.rim, area))
-        return self._rounded[1]
-
-    def worn_cut(self) -> RimCut | None:
-        """The rim as the contact sees it with ``rim_wear_shape = "conforming"``: the
-        cup's rim-row wear section (as in :meth:`worn_rim`) cut into the edge by the
-        head's circle from where it rests on the edge (:func:`conform_off`)."""
-        volume = self.cup.rim_volume_m3
-        rest = self.rim_rest_centre_m
-        # the worn length along the rim from the cup's accumulated stripe (its moments'
-        # band: the wear so far, carried by the checkpoint), not the last cycle's band:
-        # that length, re-read each update, fed back through the section (volume /
-        # length) into the cut and the next band, and alternated by 4.3 <-> 7.9 mm from
-        # update to update after 3 Mc at 0.5 mm
-        moments = self.cup.stripe_moments
-        length = moment_band(moments)[0] if moments is not None and moments[0] > 0.0 \
-            else self.rim_worn_length_m
-        if volume <= 0.0 or length <= 0.0 or rest is None:
-            return None
-        area = volume / length
-        key = (round(area * 1e18), tuple(np.round(np.asarray(rest) * 1e9)))
-        if key != self._cut[0]:
-            self._cut = (key, conform_off(self.rim, area, self.case.geometry.head_radius_m,
-                                          rest))
-        return self._cut[1]
+    @rim_worn_length_m.setter
+    def rim_worn_length_m(self, value: float) -> None:
+        self.worn.worn_length_m = float(value)
 
     def solve_rim(self, centre_m, force_N: float) -> RimSolution:
         """The rim band's pressure for a head centre e on the edge (the band solver).
 
         Its ``peak_pressure_Pa`` is the state's rim peak pressure (the summary's
         ``rim_peak_pressure_MPa`` is the largest over the cycle).  The band lies on
-        the worn rim (:meth:`worn_rim`) and reads no node depths: the nodes the
-        rim rows wear carry that wear as ``rim_depth_m``, which the contact reads
-        as the edge's rounding instead (with ``rim_wear_shape = "conforming"``: the
-        unworn rim cut by :meth:`worn_cut`).
+        the worn rim (:meth:`WornRim.band_geometry`) and reads no node depths: the
+        nodes the rim rows wear carry that wear as ``rim_depth_m``, which the contact
+        reads as the edge's rounding (or, with ``rim_wear_shape = "conforming"``, the
+        unworn rim and its cut) instead.
         """
-        conforming = self.case.microseparation.rim_wear_shape == "conforming"
-        rim = self.rim if conforming else self.worn_rim()
+        rim, cut = self.worn.band_geometry()
         if self._rim_solver is None or self._rim_solver.rim is not rim:
             self._rim_solver = RimSolver(rim, self.case.geometry.head_radius_m,
                                          self.estar, self.kef)
-        if conforming:
-            self._rim_solver.cut = self.worn_cut()
+        self._rim_solver.cut = cut
         start = time.perf_counter()
         res = self._rim_solver.solve(centre_m, force_N, tol=self.tol)
         self.solve_seconds += time.perf_counter() - start
@@ -468,10 +431,8 @@ class SolvedWear:
         edge = [kin.force_N[j] > MIN_FORCE_N and self.on_edge(kin.centre_m[j]) for j in range(m)]
         sphere = [j for j in range(m) if kin.force_N[j] > MIN_FORCE_N and not edge[j]]
         fields = RowFields(self, kin, sphere[::self.solve_every], grids)
-        on_rim = [j for j in range(m) if edge[j]]
-        if on_rim:
-            centres = np.asarray(kin.centre_m)[on_rim]
-            self.rim_rest_centre_m = centres[int(np.argmax(np.linalg.norm(centres, axis=1)))]
+        if any(edge):
+            self.worn.rest_on(np.asarray(kin.centre_m)[np.asarray(edge)])
         for j in range(m):
             f = float(kin.force_N[j])
             if f <= MIN_FORCE_N:
@@ -594,7 +555,7 @@ class SolvedWear:
             "head_severe_work_fraction": severe_fraction[head.name],
             "cup_severe_work_fraction": severe_fraction[cup.name],
             # the rim as worn (the edge's rounding radius) and the worn length along it
-            "rim_edge_radius_m": self.worn_rim().edge_radius_m,
+            "rim_edge_radius_m": self.worn.rounded().edge_radius_m,
             "rim_worn_length_m": self.rim_worn_length_m,
         }
         loaded_cup = sl_cup > 0
