@@ -364,8 +364,12 @@ def _profile_samples(rim: CupRim, n: int = 20000) -> np.ndarray:
     return np.column_stack(profile_points(rim, s))
 
 
-def _cut_section(rim: CupRim, cut: RimCut) -> tuple[float, float, float]:
-    prof = _profile_samples(rim)
+def _cut_section(rim: CupRim, cut: RimCut, prof: np.ndarray | None = None
+                 ) -> tuple[float, float, float]:
+    """:meth:`RimCut.section`; ``prof`` the rim's :func:`_profile_samples` when the
+    caller has them (a root search evaluates many cuts of one rim)."""
+    if prof is None:
+        prof = _profile_samples(rim)
     d = np.hypot(prof[:, 0] - cut.rho_m, prof[:, 1] - cut.z_m)
     inside = np.flatnonzero(d < cut.radius_m)
     if inside.size < 2:
@@ -414,8 +418,10 @@ def conform_off(rim: CupRim, area_m2: float, head_radius_m: float,
         c = c0 + depth * toward
         return RimCut(float(c[0]), float(c[1]), float(head_radius_m))
 
+    prof = _profile_samples(rim)         # sampled once for the whole root search
+
     def excess(depth):
-        return cut(depth).section(rim)[2] - area_m2
+        return _cut_section(rim, cut(depth), prof)[2] - area_m2
 
     top = MAX_ROUNDING_FACTOR * rim.edge_radius_m
     if excess(top) <= 0.0:
