@@ -20,6 +20,7 @@ Run:  python benchmarks/bench_solved_pressure.py [--worn /tmp/runs/base_default]
 from __future__ import annotations
 
 import argparse
+import copy
 import time
 from pathlib import Path
 
@@ -96,11 +97,15 @@ def main() -> int:
         return SolvedWear(case, head, cup, cells=w.contact_grid_cells,
                           solve_every=w.solve_every_rows, peak_force_N=gait.peak_force_N(), **kw)
 
+    # a cycle moves its rows' placements (SolvedWear._track): every cycle here runs on its
+    # own copy of the measured kinematics, so the timed cycles and the reference solve
+    # the same states (until 2026-12-25 the reference ran one placement step later, and
+    # the check reported that step, ~9 % L1, as the tolerance's error)
     solver = fresh()
-    solver.cycle(kin)                       # the grid grows to the contact, kernels load
+    solver.cycle(copy.deepcopy(kin))        # the grid grows to the contact, kernels load
     for _ in range(opts.repeat):
         solver._warm = solver._reach = None
-        cw, cpu, wall, conv = timed(lambda: solver.cycle(kin))
+        cw, cpu, wall, conv = timed(lambda: solver.cycle(copy.deepcopy(kin)))
         s = cw.stats
         print(f"cycle: {cpu:.3f} s CPU {wall:.3f} s wall, {s['solves']} solves, "
               f"{s['mean_iterations']:.2f} iterations, {conv} FFT convolutions, half-width "
@@ -112,7 +117,7 @@ def main() -> int:
         ref = fresh()
         ref.half_width = solver.half_width
         ref.tol = 1e-7
-        cr, cpu, _, _ = timed(lambda: ref.cycle(kin))
+        cr, cpu, _, _ = timed(lambda: ref.cycle(copy.deepcopy(kin)))
         print(f"reference cycle (tolerance 1e-7): {cpu:.3f} s CPU")
         for surf in (cup, head):
             a, b = getattr(cw, f"{surf.name}_dh_m"), getattr(cr, f"{surf.name}_dh_m")

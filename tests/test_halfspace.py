@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -170,7 +171,10 @@ def test_a_cold_start_is_hertz_field_of_the_expected_approach(monkeypatch):
         sol = solver.solve(gap, f, tol=5e-2, approach_guess_m=guess)
         counts[factor] = solver.convolutions
         assert sol.approach_m == pytest.approx(tight.approach_m, rel=3e-3, abs=0)
-    assert max(counts[k] for k in (0.7, 1.0, 1.4)) < counts[None]
+    # never more than from the uniform start, and fewer from the right approach (with the
+    # conjugacy kept through small entries the uniform start takes 10 here, 0.7x 10, 1.0x 8)
+    assert max(counts[k] for k in (0.7, 1.0, 1.4)) <= counts[None]
+    assert counts[1.0] < counts[None]
     # the solve starts from the field of the approach it was given (not of its box's
     # 0.7 of it): the first iterate is cold_start's, rescaled to the load
     seen = []
@@ -183,3 +187,53 @@ def test_a_cold_start_is_hertz_field_of_the_expected_approach(monkeypatch):
     monkeypatch.setattr(halfspace, "cold_start", spy)
     HalfSpaceSolver(n, dx, ESTAR).solve(gap, f, tol=5e-2, approach_guess_m=tight.approach_m)
     assert seen == [tight.approach_m]
+
+
+def _warm_case(name: str):
+    z = np.load(Path(__file__).parent / "data" / "pk_warm_solves_20Mc.npz")
+    return (z[f"{name}_gap_m"], float(z[f"{name}_force_N"]), z[f"{name}_warm_Pa"],
+            float(z[f"{name}_dx_m"]), float(z["estar_Pa"]),
+            tuple(z["stall_last"]) if name == "stall" else None)
+
+
+def _solve(case, entry_fraction, tol=1e-3):
+    gap, f, warm, dx, estar, last = case
+    solver = HalfSpaceSolver(gap.shape[0], dx, estar, entry_fraction=entry_fraction)
+    solver._last = last          # the previous solve's (approach, force): the first box
+    return solver.solve(gap, f, warm=warm.copy(), tol=tol)
+
+
+def test_kept_conjugacy_solves_a_conforming_pocket_in_fewer_iterations():
+    """A warm solve on the 20-Mc pocket: the contact's border moves by a few cells a step,
+    and Polonsky & Keer's reset at every entry makes 17 of its 23 iterations steepest
+    descent.  Kept through entries of at most 5 % of the loaded cells, it takes 16, and
+    lands as close to the converged field."""
+    case = _warm_case("late")
+    tight = _solve(case, 0.0, tol=1e-9)
+    strict, kept = _solve(case, 0.0), _solve(case, 0.05)
+    assert kept.iterations <= 0.75 * strict.iterations          # 16 against 23
+    for sol in (strict, kept):
+        err = np.abs(sol.pressure_Pa - tight.pressure_Pa).sum() / tight.pressure_Pa.sum()
+        assert err < 3e-3                                          # 2.8e-3 and 1.1e-3
+        assert sol.approach_m == pytest.approx(tight.approach_m, rel=1e-4, abs=0)
+    # the solver's default is Polonsky & Keer's rule (the rim band's warm solves iterate
+    # more with the relaxed one: 1379 against 1003 over a relocation's 60 states)
+    gap, f, warm, dx, estar, _ = case
+    default = HalfSpaceSolver(gap.shape[0], dx, estar).solve(gap, f, warm=warm.copy(), tol=1e-3)
+    assert default.iterations == strict.iterations
+    np.testing.assert_array_equal(default.pressure_Pa, strict.pressure_Pa)
+
+
+def test_kept_conjugacy_restarts_instead_of_stalling():
+    """The 20-Mc pocket in swing, whose box grows once: the iteration goes on from the
+    box's field with one cell entering (2 % of 52).  Kept there without a restart, the
+    direction stopped descending (τ < 0) and the iteration stalled at β ≈ 1 for 248
+    iterations; the restarts (τ ≤ 0, Powell's test) keep it to 15, Polonsky & Keer's own
+    rule 14, both on the converged field."""
+    case = _warm_case("stall")
+    tight = _solve(case, 0.0, tol=1e-9)
+    for fraction in (0.0, 0.02, 0.05):
+        sol = _solve(case, fraction)
+        assert sol.iterations < 25
+        err = np.abs(sol.pressure_Pa - tight.pressure_Pa).sum() / tight.pressure_Pa.sum()
+        assert err < 3e-3

@@ -145,8 +145,11 @@ class HalfSpaceSolver:
     """
 
     def __init__(self, n: int, dx_m: float, estar_Pa: float, dy_m: float | None = None,
-                 m: int | None = None):
+                 m: int | None = None, entry_fraction: float = 0.0):
         self.n, self.dx, self.estar = int(n), float(dx_m), float(estar_Pa)
+        #: the conjugate direction survives a step that at most this fraction of the loaded
+        #: cells entered (0: Polonsky & Keer's reset at any entry; see _step)
+        self.entry_fraction = float(entry_fraction)
         self.dy = self.dx if dy_m is None else float(dy_m)
         self.m = self.n if m is None else int(m)
         self.cell_area = self.dx * self.dy
@@ -260,10 +263,23 @@ class HalfSpaceSolver:
         limit = DIRECT_UPDATE_ENTRIES // p.size if direct else -1
         counts = np.zeros(2, dtype=np.int64)
         approach, it = _pk_iterate(g0, p, force_N / area, tol, max_iter, limit, kernel, kf,
-                                   counts)
+                                   counts, self.entry_fraction)
         self.convolutions += int(counts[0])
         self.direct_updates += int(counts[1])
         return ContactSolution(p, approach, it, 0.0)
+
+
+#: the cycle's sphere solves (hipdyn.wear.solved) keep the conjugate direction through a
+#: step in which at most this fraction of the loaded cells entered the contact (a solver's
+#: ``entry_fraction``; 0, its default: Polonsky & Keer's reset whenever one enters).  On a
+#: conforming pocket warm-started from the last solve row the contact's border moves by a
+#: few cells a step: the 20-Mc founding cycle's solves took 22.5 iterations with the reset
+#: and 13.9 with 5 %, 0.02 and 0.1 within 1 % of that, the fields as close to converged.
+#: The rim band's warm solves iterate more with it (1379 against 1003 over 60 states)
+CONJUGACY_ENTRY_FRACTION = 0.05
+#: with the conjugacy kept through small entries, the direction restarts where the new
+#: residual g is not nearly orthogonal to the last, |g·g_prev| ≥ this × |g|² (Powell's test)
+POWELL_RESTART = 0.2
 
 
 #: a cold solve with an expected approach δ starts from Hertz's field of that approach,
@@ -292,7 +308,7 @@ def cold_start(gap_m: np.ndarray, approach_m: float) -> np.ndarray | None:
 
 
 @numba.njit(cache=True, nogil=True)
-def _pk_iterate(g0, p, load, tol, max_iter, limit, kernel, kf, counts):
+def _pk_iterate(g0, p, load, tol, max_iter, limit, kernel, kf, counts, entry_fraction):
     """The iteration of :meth:`HalfSpaceSolver._iterate`, compiled: ``p`` in place.
 
     ``load`` = F/A; ``limit``: the largest count of changed cells whose displacement is
@@ -304,7 +320,7 @@ def _pk_iterate(g0, p, load, tol, max_iter, limit, kernel, kf, counts):
     takes 55 µs here against 111 µs through numpy's wrappers.
     """
     t = np.zeros_like(p)
-    gap = np.empty_like(p)
+    gap = np.zeros_like(p)
     old = np.empty_like(p)
     cells = np.empty((p.size, 2), dtype=np.int64)
     corr = np.empty(p.size)
@@ -313,13 +329,15 @@ def _pk_iterate(g0, p, load, tol, max_iter, limit, kernel, kf, counts):
     it = 0
     w = _convolve(p, kf)
     counts[0] += 1
+    relaxed = entry_fraction > 0.0
+    prev = np.zeros_like(p) if relaxed else np.zeros((1, 1))
     while it < max_iter:
         it += 1
-        approach = _residual(g0, w, p, gap, t, state)
+        approach = _residual(g0, w, p, gap, t, state, prev, relaxed)
         r = _convolve(t, kf)
         counts[0] += 1
         change, tau, scale, count = _step(p, t, r, gap, state, load, old, cells, corr,
-                                          kernel[0, 0])
+                                          kernel[0, 0], entry_fraction)
         # converged when the field has stopped changing *and* the deformed gap is
         # level over the contact: from a warm start the first step can be small
         # while the field is still the last row's (a peak 4 % high, seen at 3 kN)
@@ -379,12 +397,19 @@ def _box(mask: np.ndarray, old, n: int, m: int) -> tuple[int, int, int, int]:
 
 
 @numba.njit(cache=True)
-def _residual(g0, w, p, gap, t, state):
+def _residual(g0, w, p, gap, t, state, prev, relaxed):
     """Deformed gap minus its mean over the contact (into ``gap``); new conjugate direction t.
 
     Returns the mean, the rigid approach δ.  ``state`` = [|g|² before, δ-switch].
+    ``relaxed`` (the conjugacy kept through small entries, :func:`_step`): ``prev`` keeps
+    the last residual, and the direction restarts (β = 0) where the new residual is not
+    nearly orthogonal to it, ``|g·g_prev| ≥`` :data:`POWELL_RESTART` ``|g|²`` (Powell's
+    restart test): without it a warm solve of a 20-Mc pocket, its box grown once, stalled
+    for 400 iterations with β ≈ 1 at a constant step.
     """
     n0, n1 = p.shape
+    if relaxed:
+        prev[:, :] = gap
     total = 0.0
     count = 0
     for i in range(n0):
@@ -395,12 +420,17 @@ def _residual(g0, w, p, gap, t, state):
                 count += 1
     mean = total / max(count, 1)
     g_norm = 0.0
+    dot = 0.0
     for i in range(n0):
         for j in range(n1):
             gap[i, j] -= mean
             if p[i, j] > 0.0:
                 g_norm += gap[i, j] * gap[i, j]
+                if relaxed:
+                    dot += gap[i, j] * prev[i, j]
     beta = state[1] * g_norm / state[0] if state[0] > 0.0 else 0.0
+    if relaxed and abs(dot) >= POWELL_RESTART * g_norm:
+        beta = 0.0
     for i in range(n0):
         for j in range(n1):
             t[i, j] = gap[i, j] + beta * t[i, j] if p[i, j] > 0.0 else 0.0
@@ -409,11 +439,13 @@ def _residual(g0, w, p, gap, t, state):
 
 
 @numba.njit(cache=True)
-def _step(p, t, r, gap, state, load, old, cells, corr, self_m_per_Pa):
+def _step(p, t, r, gap, state, load, old, cells, corr, self_m_per_Pa, entry_fraction):
     """One constrained step along t (``r = K t``); returns (Σ|Δp|/Σp, τ, scale, count).
 
     Cells leaving p ≥ 0 are set to zero; cells outside the contact that overlap
-    enter it (and reset the conjugacy); the total is rescaled to ``load`` = F/A.
+    enter it (and reset the conjugacy when more than ``entry_fraction`` of the loaded
+    cells entered, or the step was no descent, τ ≤ 0); the total is rescaled to
+    ``load`` = F/A.
     An overlapping cell enters with ``−τ g``; where the contact's deformed gap is
     level (one loaded cell: t = 0, so τ = 0) it enters with the pressure that
     would close its overlap on its own, ``−g / K₀₀`` (``self_m_per_Pa`` = K₀₀, the
@@ -441,7 +473,8 @@ def _step(p, t, r, gap, state, load, old, cells, corr, self_m_per_Pa):
                 num += gap[i, j] * t[i, j]
                 den += (r[i, j] - r_mean) * t[i, j]
     tau = num / den if den != 0.0 else 0.0
-    entered = False
+    entered = 0
+    loaded = 0
     total = 0.0
     k = 0
     for i in range(n0):
@@ -459,12 +492,16 @@ def _step(p, t, r, gap, state, load, old, cells, corr, self_m_per_Pa):
                     k += 1
             elif gap[i, j] < 0.0:
                 p[i, j] = -(tau if tau > 0.0 else 1.0 / self_m_per_Pa) * gap[i, j]
-                entered = True
+                entered += 1
                 cells[k, 0], cells[k, 1] = i, j
                 corr[k] = p[i, j]
                 k += 1
             total += p[i, j]
-    state[1] = 0.0 if entered else 1.0
+            if p[i, j] > 0.0:
+                loaded += 1
+    # the direction is kept after a descent step (τ > 0) that few cells entered: a step
+    # along a direction that no longer descends restarts it (see _residual for Powell's)
+    state[1] = 0.0 if entered > entry_fraction * loaded or tau <= 0.0 else 1.0
     scale = load / total if total > 0.0 else 0.0
     change = 0.0
     for i in range(n0):

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hipdyn.contact.gap import ContactGrid, closing_rates, gap_minimum, gap_on_grid
-from hipdyn.contact.halfspace import FoundationSolver, HalfSpaceSolver
+from hipdyn.contact.halfspace import CONJUGACY_ENTRY_FRACTION, FoundationSolver, HalfSpaceSolver
 from hipdyn.contact.rim import ON_EDGE, rim_contact
 from hipdyn.contact.rim_nodes import band_nodes
 from hipdyn.contact.rim_solver import RimSolution, RimSolver
@@ -180,7 +180,8 @@ class SolvedWear:
         if self.foundation:
             self._solver = FoundationSolver(self.cells, dx, self.kef)
         else:
-            self._solver = HalfSpaceSolver(self.cells, dx, self.estar)
+            self._solver = HalfSpaceSolver(self.cells, dx, self.estar,
+                                           entry_fraction=CONJUGACY_ENTRY_FRACTION)
         self._warm = None
 
     def solve(self, normal, rotation, force_N: float, grids=None,
