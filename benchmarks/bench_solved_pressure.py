@@ -105,7 +105,8 @@ def main() -> int:
     solver.cycle(copy.deepcopy(kin))        # the grid grows to the contact, kernels load
     for _ in range(opts.repeat):
         solver._warm = solver._reach = None
-        cw, cpu, wall, conv = timed(lambda: solver.cycle(copy.deepcopy(kin)))
+        rows = copy.deepcopy(kin)           # copied outside the timed call
+        cw, cpu, wall, conv = timed(lambda: solver.cycle(rows))  # noqa: B023
         s = cw.stats
         print(f"cycle: {cpu:.3f} s CPU {wall:.3f} s wall, {s['solves']} solves, "
               f"{s['mean_iterations']:.2f} iterations, {conv} FFT convolutions, half-width "
@@ -117,7 +118,8 @@ def main() -> int:
         ref = fresh()
         ref.half_width = solver.half_width
         ref.tol = 1e-7
-        cr, cpu, _, _ = timed(lambda: ref.cycle(copy.deepcopy(kin)))
+        rows = copy.deepcopy(kin)
+        cr, cpu, _, _ = timed(lambda: ref.cycle(rows))
         print(f"reference cycle (tolerance 1e-7): {cpu:.3f} s CPU")
         for surf in (cup, head):
             a, b = getattr(cw, f"{surf.name}_dh_m"), getattr(cr, f"{surf.name}_dh_m")

@@ -205,9 +205,10 @@ def _solve(case, entry_fraction, tol=1e-3):
 
 def test_kept_conjugacy_solves_a_conforming_pocket_in_fewer_iterations():
     """A warm solve on the 20-Mc pocket: the contact's border moves by a few cells a step,
-    and Polonsky & Keer's reset at every entry makes 17 of its 23 iterations steepest
-    descent.  Kept through entries of at most 5 % of the loaded cells, it takes 16, and
-    lands as close to the converged field."""
+    and Polonsky & Keer's reset at every entry restarts the direction at 21 of its 23
+    iterations.  Kept through entries of at most 5 % of the loaded cells, it takes 16, and
+    lands as close to the converged field.  ``SolvedWear``'s sphere solvers use the
+    relaxed rule, the rim band's the strict one."""
     case = _warm_case("late")
     tight = _solve(case, 0.0, tol=1e-9)
     strict, kept = _solve(case, 0.0), _solve(case, 0.05)
@@ -220,20 +221,35 @@ def test_kept_conjugacy_solves_a_conforming_pocket_in_fewer_iterations():
     # more with the relaxed one: 1379 against 1003 over a relocation's 60 states)
     gap, f, warm, dx, estar, _ = case
     default = HalfSpaceSolver(gap.shape[0], dx, estar).solve(gap, f, warm=warm.copy(), tol=1e-3)
-    assert default.iterations == strict.iterations
+    assert default.iterations == strict.iterations == 23
     np.testing.assert_array_equal(default.pressure_Pa, strict.pressure_Pa)
+    # the cycle's and the tables' sphere solvers use the relaxed rule (the rim band's the
+    # strict one: tests/test_rim_solver.py)
+    from hipdyn.params import Case
+    from hipdyn.wear.solved import CONJUGACY_ENTRY_FRACTION, SolvedWear
+    from hipdyn.wear.surface import surfaces_for
+
+    case_ = Case()
+    head, cup = surfaces_for(case_)
+    sphere = SolvedWear(case_, head, cup, cells=16)
+    sphere._make_solver()
+    assert sphere._solver.entry_fraction == CONJUGACY_ENTRY_FRACTION > 0.0
+    with pytest.raises(ValueError, match="entry_fraction"):
+        HalfSpaceSolver(8, dx, estar, entry_fraction=-0.1)
 
 
 def test_kept_conjugacy_restarts_instead_of_stalling():
     """The 20-Mc pocket in swing, whose box grows once: the iteration goes on from the
     box's field with one cell entering (2 % of 52).  Kept there without a restart, the
-    direction stopped descending (τ < 0) and the iteration stalled at β ≈ 1 for 248
-    iterations; the restarts (τ ≤ 0, Powell's test) keep it to 15, Polonsky & Keer's own
-    rule 14, both on the converged field."""
+    direction stopped descending (τ < 0) and the iteration stalled at β ≈ 1 to the
+    400-iteration limit; the restarts (τ ≤ 0, Powell's test) keep it to 15, Polonsky &
+    Keer's own rule 14, both on the converged field.  At 1e-6 the τ guard alone stalls
+    too: Powell's test is what holds there (the strict rule 26 iterations)."""
     case = _warm_case("stall")
     tight = _solve(case, 0.0, tol=1e-9)
-    for fraction in (0.0, 0.02, 0.05):
-        sol = _solve(case, fraction)
-        assert sol.iterations < 25
-        err = np.abs(sol.pressure_Pa - tight.pressure_Pa).sum() / tight.pressure_Pa.sum()
-        assert err < 3e-3
+    for tol, most, close in ((1e-3, 25, 3e-3), (1e-6, 60, 1e-5)):
+        for fraction in (0.0, 0.02, 0.05):
+            sol = _solve(case, fraction, tol=tol)
+            assert sol.iterations < most
+            err = np.abs(sol.pressure_Pa - tight.pressure_Pa).sum() / tight.pressure_Pa.sum()
+            assert err < close

@@ -445,6 +445,9 @@ def test_warm_started_band_solves_share_grids_and_keep_the_cold_accuracy():
     assert severe["warm"] == pytest.approx(severe["ref"], rel=2e-3, abs=0)
     assert warm.grids_built < len(states) // 4, "rows at nearby forces share a grid"
     assert its["warm"] < 0.9 * its["cold"]      # 0.80 here; 0.53 over a microseparation cycle
+    # the band keeps Polonsky & Keer's strict rule: its warm solves took 1379 iterations with
+    # the sphere's relaxed one (hipdyn.contact.halfspace.CONJUGACY_ENTRY_FRACTION)
+    assert all(entry[0].entry_fraction == 0.0 for entry in warm._grids.values())
     # after reset the same state solves as a cold solver does, to the bit
     e, f = states[-1]
     warm.reset()

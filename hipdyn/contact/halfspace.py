@@ -150,6 +150,9 @@ class HalfSpaceSolver:
         #: the conjugate direction survives a step that at most this fraction of the loaded
         #: cells entered (0: Polonsky & Keer's reset at any entry; see _step)
         self.entry_fraction = float(entry_fraction)
+        if not 0.0 <= self.entry_fraction <= 1.0:
+            # a negative fraction would restart at every step (steepest descent), NaN never
+            raise ValueError(f"entry_fraction = {entry_fraction}: must lie in [0, 1]")
         self.dy = self.dx if dy_m is None else float(dy_m)
         self.m = self.n if m is None else int(m)
         self.cell_area = self.dx * self.dy
@@ -500,7 +503,9 @@ def _step(p, t, r, gap, state, load, old, cells, corr, self_m_per_Pa, entry_frac
             if p[i, j] > 0.0:
                 loaded += 1
     # the direction is kept after a descent step (τ > 0) that few cells entered: a step
-    # along a direction that no longer descends restarts it (see _residual for Powell's)
+    # along a direction that no longer descends restarts it (see _residual for Powell's).
+    # The τ guard applies in the strict mode too, where no solve has met τ ≤ 0 without an
+    # entry (120 solves bit-identical to the rule before it, 2026-12-25 review)
     state[1] = 0.0 if entered > entry_fraction * loaded or tau <= 0.0 else 1.0
     scale = load / total if total > 0.0 else 0.0
     change = 0.0
