@@ -253,3 +253,41 @@ def test_kept_conjugacy_restarts_instead_of_stalling():
             assert sol.iterations < most
             err = np.abs(sol.pressure_Pa - tight.pressure_Pa).sum() / tight.pressure_Pa.sum()
             assert err < close
+
+
+def test_a_step_that_does_not_descend_restarts_the_direction():
+    """``_step`` keeps the conjugate direction (state[1] = 1) after a descent step that no
+    cell entered, and restarts it (0) after one along a direction that climbs (τ < 0, seen
+    on the 20-Mc pocket's stall) or that too many cells entered, whatever the fraction."""
+    from hipdyn.contact.halfspace import _step
+
+    n = 4
+    kernel_00 = 1e-12
+
+    def run(p, t, r, gap, fraction):
+        state = np.array([1.0, 1.0])
+        old = np.empty_like(p)
+        cells = np.empty((p.size, 2), dtype=np.int64)
+        corr = np.empty(p.size)
+        _, tau, _, _ = _step(p.copy(), t, r, gap, state, 1e6, old, cells, corr, kernel_00,
+                             fraction)
+        return tau, state[1]
+
+    p = np.zeros((n, n))
+    p[1:3, 1:3] = 1e6
+    gap = np.zeros((n, n))
+    gap[1:3, 1:3] = [[1e-9, -1e-9], [2e-9, -2e-9]]   # level in the mean, overlaps nowhere
+    gap[p == 0] = 1e-6
+    t = np.where(p > 0, gap, 0.0)
+    # a descent direction: r = K t positively correlated with t; no cell enters
+    tau, keep = run(p, t, 1e3 * t, gap, 0.05)
+    assert tau > 0.0 and keep == 1.0
+    # the same direction with r of the other sign: τ < 0, a climb: restart
+    tau, keep = run(p, t, -1e3 * t, gap, 0.05)
+    assert tau < 0.0 and keep == 0.0
+    # a cell outside that overlaps enters: restart at the strict rule, kept at a fraction
+    # of 1 (one of five loaded cells entered)
+    gap_in = gap.copy()
+    gap_in[0, 0] = -1e-9
+    assert run(p, t, 1e3 * t, gap_in, 0.0)[1] == 0.0
+    assert run(p, t, 1e3 * t, gap_in, 1.0)[1] == 1.0
