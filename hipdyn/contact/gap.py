@@ -313,3 +313,21 @@ def closing_rate(grid: ContactGrid, cell: tuple[int, int]) -> float:
     x = grid.centres_m()
     rho2 = (x[cell[0]] ** 2 + x[cell[1]] ** 2) / grid.r_cup_m**2
     return math.sqrt(max(1.0 - rho2, 1e-6))
+
+
+def support_cos(support_m: float, r_map_m: float) -> float:
+    """cos of the largest angle from n at which a node can fall on the loaded cells.
+
+    The contact grid is an orthographic map: a direction at angle α from n lies at the
+    projected radius ``R sin α``, so the cells within ``support_m`` of the grid centre
+    reach out to ``α = asin(support/R)``, and the cap's cosine is
+    ``√(1 − (support/R)²)`` (0 once the support reaches the sphere's silhouette).
+
+    Until 2026-12-23 the cap was ``cos(support/R)``, which reads the projected radius as
+    an arc: for the wide polyethylene patch (support 12–14.5 mm on a 14.1 mm cup) it
+    kept the nodes within 55–59° of n while the loaded cells reached 62–72°, so a band of
+    nodes inside the rim never read the pressure the grid put on them, and the nodes
+    just inside the cut carried their force (docs/creep.md, "The creep pits").
+    """
+    rho = min(max(float(support_m) / float(r_map_m), 0.0), 1.0)
+    return math.sqrt(1.0 - rho * rho)

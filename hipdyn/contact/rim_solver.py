@@ -461,8 +461,7 @@ class RimSolver:
                 half_wid = self.on_ladder(half_wid * RIM_WINDOW_GROWTH)
             else:
                 break
-        p = sol.pressure_Pa
-        return RimSolution(band, sol, touching, gamma, bool(p[0].any() or p[-1].any()),
+        return RimSolution(band, sol, touching, gamma, bool(along),
                            float(force_N))
 
 
