@@ -46,6 +46,9 @@ from collections import namedtuple
 
 import numpy as np
 
+#: points of the rim law along the edge (``rim_law_*`` of PARAMS)
+RIM_LAW_POINTS = 8
+
 # ---- parameters: one record, SI units in the names -------------------------------------
 
 #: dtype of the kernel parameter record (built from a Case by hipdyn.simulate.kernel_params)
@@ -91,6 +94,13 @@ PARAMS = np.dtype([
     ("rim_edge_radius_m", "f8"),
     ("rim_stiffness_N_per_m_pow", "f8"),         # K of the rim law [N/m^m]
     ("rim_exponent", "f8"),                      # m of the rim law
+    # the rim law along the edge, F = K(γ) δ^m(γ) at the contact's edge angle γ past the
+    # tangent point (hipdyn.contact.rim_law): points in use (0: the constant K, m above),
+    # log γ [rad], log K and m at each
+    ("rim_law_points", "i8"),
+    ("rim_law_log_gamma", "f8", (RIM_LAW_POINTS,)),
+    ("rim_law_log_stiffness", "f8", (RIM_LAW_POINTS,)),
+    ("rim_law_exponents", "f8", (RIM_LAW_POINTS,)),
     ("rim_blend_cos", "f8"),                     # cos(θ_b − α): the sphere-to-edge blend starts
     ("rim_blend_width_rad", "f8"),               # α: the blend band inside the cone [rad]
     ("rim_patch_radius_m", "f8"),                # radius of the wear kernel's rim patch
@@ -107,6 +117,7 @@ PARAMS = np.dtype([
     ("microseparation_window_length", "f8"),
     ("microseparation_ramp_fraction", "f8"),
     ("period_s", "f8"),                          # the gait period, for the spring's phase
+    ("overload_force_N", "f8"),                  # the observer times the force above it (0: off)
 ], align=True)
 
 
@@ -160,6 +171,7 @@ ACCUMULATORS = np.dtype([
     ("peak_rim_force_N", "f8"),
     ("max_separation_m", "f8"),
     ("rim_contact_events", "i8"),        # entries onto the edge (from the sphere or free flight)
+    ("overload_time_s", "f8"),           # time with the contact force above overload_force_N
 ], align=True)
 
 

@@ -39,6 +39,7 @@ from hipdyn.contact.laws import (
     stick_from_case,
 )
 from hipdyn.contact.rim import CupRim
+from hipdyn.contact.rim_law import edge_law_table, write_edge_law
 from hipdyn.contact.rim_solver import rim_law as solved_rim_law
 from hipdyn.contact.rim_standin import band_semi_axes_m, rim_patch_radius_m
 from hipdyn.contact.table_law import table_contact
@@ -54,6 +55,7 @@ from hipdyn.microseparation import write_params as write_microseparation
 from hipdyn.model import HipModel
 from hipdyn.params import Case
 from hipdyn.wear.archard import WEAR_PRESSURE
+from hipdyn.wear.guards import PEAK_FORCE_FACTOR
 from hipdyn.wear.laws import kernel_factors
 from hipdyn.wear.surface import WornSurface, surfaces_for
 
@@ -184,6 +186,10 @@ def write_rim_params(case: Case, p: np.ndarray) -> None:
     law = solved_rim_law(case, separation)
     p["rim_stiffness_N_per_m_pow"] = law.stiffness_N_per_m_pow
     p["rim_exponent"] = law.exponent
+    if separation is not None:
+        # the head slides over the edge from where it rides to the tangent point: the law
+        # along the edge (hipdyn.contact.rim_law; eight stored fits)
+        write_edge_law(p, *edge_law_table(case, separation))
     width = rim_blend_width_rad(case)
     p["rim_blend_width_rad"] = width
     p["rim_blend_cos"] = math.cos(rim.half_angle_rad - width)
@@ -231,7 +237,7 @@ def table_reach(table: WornTable, t: float, u: np.ndarray, clearance_m: float) -
     probe = 0.5 * clearance_m
     _, delta, _, _, _ = table_contact(float(t), table.period_s, probe * u[0], probe * u[1],
                                       probe * u[2], table.phase_s, table.rows, table.levels,
-                                      table.cells)
+                                      table.cells, 0.0, 0.0)
     return probe - delta
 
 
@@ -301,6 +307,8 @@ class Simulation:
         worn = bool(head is not None and (head.worn or cup.worn))
         self.wear_on = bool(accumulate_wear and head is not None)
         self.params = kernel_params(case, self.model, worn, self.wear_on)
+        # the observer times the force beyond the peak-force guard (hipdyn.wear.guards)
+        self.params["overload_force_N"] = PEAK_FORCE_FACTOR * gait.peak_force_N()
         self.gait_table = gait_table(gait)
         if head is not None:
             self.depths = DepthGrids(cup.derived()["grid"], head.derived()["grid"])
@@ -484,6 +492,7 @@ class Simulation:
             "peak_rim_force_N": a["peak_rim_force_N"],
             "max_separation_m": max(a["max_separation_m"], 0.0),
             "rim_contact_events": int(a["rim_contact_events"]),
+            "overload_time_s": a["overload_time_s"],
             "simulated_time_s": self._span_s,
         }
         stats["peak_contact_pressure_Pa"] = NORMAL_CONTACT[self.case.contact.model] \

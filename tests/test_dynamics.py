@@ -114,6 +114,24 @@ def test_iso_cycle_peak_force_and_sliding_distance(iso_gait):
     assert 20e-3 <= res.stats["sliding_distance_m"] <= 30e-3
 
 
+def test_the_observer_times_the_force_above_the_overload_level(iso_gait):
+    """``overload_time_s`` is the time the contact force spends above ``overload_force_N``
+    (the peak-force guard's level, 1.2× the peak load, set by Simulation): with the level
+    at 2 kN it matches the time series' time above 2 kN, and at the guard's own level an
+    ISO cycle spends none."""
+    sim = Simulation(Case().replace(**FRICTIONLESS), iso_gait)
+    assert sim.params["overload_force_N"][0] == pytest.approx(1.2 * iso_gait.peak_force_N(),
+                                                              rel=1e-12, abs=0)
+    sim.run_cycle()
+    assert sim.run_cycle().stats["overload_time_s"] == 0.0
+    sim.params["overload_force_N"] = 2000.0
+    res = sim.run_cycle()
+    force = timeseries_frame(res.rows)["contact_force_N"].to_numpy()
+    above = np.count_nonzero(force > 2000.0) * sim.case.integrator.output_interval_s
+    assert above > 0.1
+    assert res.stats["overload_time_s"] == pytest.approx(above, rel=0, abs=2e-3)
+
+
 def test_frictionless_contact_direction_follows_the_load(iso_gait):
     """A load fixed in the femur rotates with it; the contact normal must follow."""
     t = iso_gait.time_s

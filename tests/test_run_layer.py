@@ -223,9 +223,16 @@ def test_a_solved_schedule_never_wears_from_a_blown_up_rerun(iso_gait):
     twin.step(good, 0.0)
     twin.step(None, 0.1)
     reused = twin.step(None, 0.2)
-    blown = [CycleResult(rows=good[0].rows, stats={**good[0].stats,
-                                                   "peak_contact_force_N": 30_000.0},
-                         counters=good[0].counters, wall_time_s=0.0)]
+    # 30 kN for 0.2 s of the cycle: an overload; for 40 µs: an impact, which is trusted
+    blown, impact = ([CycleResult(rows=good[0].rows,
+                                  stats={**good[0].stats, "peak_contact_force_N": 30_000.0,
+                                         "overload_time_s": over},
+                                  counters=good[0].counters, wall_time_s=0.0)]
+                     for over in (0.2, 40e-6))
+    from hipdyn.wear.guards import broken_dynamics
+
+    assert broken_dynamics(impact, iso_gait, None) == ""
+    assert "for 200.00 ms" in broken_dynamics(blown, iso_gait, None)
     step = sched.step(blown, 0.2)
     assert sched.measured is good and sched.rejected == 1
     np.testing.assert_array_equal(step.inc_cup_m, reused.inc_cup_m)

@@ -209,9 +209,14 @@ def test_guards_speak():
     assert ok == []
     bad = SimpleNamespace(rows=res.rows, stats={**res.stats, "sliding_distance_m":
                                                 1.06 * res.stats["sliding_distance_m"],
-                                                "peak_contact_force_N": 1.25 * 3000.0})
+                                                "peak_contact_force_N": 1.25 * 3000.0,
+                                                "overload_time_s": 2e-3})
     kinds = [k for k, _ in guard_warnings([bad], gait, case.geometry.head_radius_m, 2)]
     assert kinds == ["sliding", "peak force"]
+    # the same peak for 0.5 ms of the cycle is an impact: no warning
+    bad.stats["overload_time_s"] = 0.5e-3
+    kinds = [k for k, _ in guard_warnings([bad], gait, case.geometry.head_radius_m, 2)]
+    assert kinds == ["sliding"]
     assert rim_overlap_warning(0.4e-6, 3) == [] and rim_overlap_warning(0.6e-6, 3)
     out: list[str] = []
     add_warnings(out, [("sliding", "a"), ("sliding", "b"), ("rim overlap", "c")])

@@ -347,7 +347,8 @@ def test_a_run_on_a_table_starts_where_its_contact_begins(case, iso_gait, rim_po
     sim = Simulation(case, iso_gait, head, cup, table=worn_table(table), compile_now=False)
     e = sim.y[:3]
     size, delta, _, _, _ = table_contact(0.0, table.period_s, *e, *table.arrays(),
-                                         table.log_force.shape[1], table.reach_map_m.shape[1])
+                                         table.log_force.shape[1], table.reach_map_m.shape[1],
+                                         0.0, 0.0)
     assert size == 0.0
     assert delta == pytest.approx(-case.contact.initial_gap_m, abs=1e-12, rel=0)
     # c_eff along the load is past the reach here: what the start was before
@@ -605,7 +606,8 @@ def _check_pendulum(kin, tb, picks, solver):
         solver._warm = None
         solver._reach = None
         _, _, e = solver.solve(kin.normal[j], kin.rotation[j], f)
-        size, _, *m = table_contact(t, tb.period_s, *e, tb.phase_s, tb.rows, tb.levels, tb.cells)
+        size, _, *m = table_contact(t, tb.period_s, *e, tb.phase_s, tb.rows, tb.levels, tb.cells,
+                                    0.0, 0.0)
         m = np.array(m)
         curvature = pendulum_curvature(t, tb.period_s, *e, *m, tb.phase_s, tb.rows, tb.levels,
                                        tb.cells)
@@ -614,9 +616,9 @@ def _check_pendulum(kin, tb, picks, solver):
         columns = []
         for u in tangents:
             plus = table_contact(t, tb.period_s, *(e + 3e-7 * u), tb.phase_s, tb.rows,
-                                 tb.levels, tb.cells)
+                                 tb.levels, tb.cells, 0.0, 0.0)
             minus = table_contact(t, tb.period_s, *(e - 3e-7 * u), tb.phase_s, tb.rows,
-                                  tb.levels, tb.cells)
+                                  tb.levels, tb.cells, 0.0, 0.0)
             columns.append((plus[0] * np.array(plus[2:]) - minus[0] * np.array(minus[2:]))
                            / 6e-7 / size)
         block = np.array([[w @ c for c in columns] for w in tangents])
@@ -675,3 +677,122 @@ def test_a_table_is_the_same_on_one_thread_and_on_three(case, rim_pocket, monkey
         np.testing.assert_array_equal(getattr(one, name), getattr(three, name), err_msg=name)
     assert n1 == n3 > 7 * 32
     assert w1 == w3 > narrow
+
+
+def _hertz_table(normals, stiffness, reach_m, period=1.0):
+    """A synthetic table of Hertz rows ``F = K δ^1.5`` with a constant reach (one, or one
+    per row) and λ = 1, one row per unit direction in ``normals`` at phases spread over
+    the period."""
+    from hipdyn.wear.calibrated import MAP_CELLS, MAP_HALF_RANGE, MAP_STRETCH, WornContactTable
+
+    m = len(normals)
+    d = np.geomspace(0.2e-6, 5e-6, 7)
+    normals = np.array([np.asarray(n, float) / np.linalg.norm(n) for n in normals])
+    return WornContactTable(
+        np.arange(m) * period / m, normals, np.array([tangent_basis(n) for n in normals]),
+        np.tile(np.log(d), (m, 1)), np.tile(np.log(stiffness * d**1.5), (m, 1)),
+        np.broadcast_to(np.reshape(reach_m, (-1, 1, 1)), (m, MAP_CELLS, MAP_CELLS)).copy(),
+        np.zeros((m, MAP_CELLS, MAP_CELLS)),
+        MAP_HALF_RANGE, MAP_STRETCH, period)
+
+
+def _turned(n, degrees):
+    """The unit direction ``degrees`` off n, turned about n's first tangent's normal."""
+    t1 = tangent_basis(n)[0]
+    a = np.radians(degrees)
+    return np.cos(a) * np.asarray(n) + np.sin(a) * t1
+
+
+def test_beyond_its_map_a_row_passes_to_the_base_law():
+    """Inside its map a row is the table alone, whatever the base law; beyond twice the
+    map's half range it is the base law, Hertz on the worn clearance along e/|e|; between,
+    the force is continuous and still the gradient of the blended potential."""
+    k, reach, base_reach = 5e11, 50e-6, 49e-6
+    n0 = np.array([0.0, 1.0, 0.0])
+    tb = _hertz_table([n0, -n0], k, reach, period=2.0)
+    half = float(tb.half_range)
+
+    def at(degrees, radius=reach + 3e-6, base=True):
+        e = radius * _turned(n0, degrees)
+        return e, tb.force(0.0, e, k if base else 0.0, base_reach)
+
+    # inside the map (its border at atan(A) = 19.3°): the base does not enter
+    for deg in (0.0, 10.0, np.degrees(np.arctan(half)) - 0.1):
+        e, f = at(deg)
+        np.testing.assert_array_equal(f, at(deg, base=False)[1])
+        assert np.linalg.norm(f) == pytest.approx(k * 3e-6**1.5, rel=1e-9, abs=0)
+    # beyond 2A (35°) and on the far side: the base law exactly
+    for deg in (np.degrees(np.arctan(2 * half)) + 0.1, 50.0, 75.0, 120.0):
+        e, f = at(deg)
+        db = np.linalg.norm(e) - base_reach
+        np.testing.assert_allclose(f, -k * db**1.5 * e / np.linalg.norm(e), rtol=1e-12,
+                                   atol=0)
+        assert np.linalg.norm(at(deg, base=False)[1]) == 0.0
+    # continuous across both borders of the fade band, and conservative inside it
+    for deg in (np.degrees(np.arctan(half)), np.degrees(np.arctan(2 * half))):
+        lo, hi = at(deg - 1e-6)[1], at(deg + 1e-6)[1]
+        assert np.linalg.norm(hi - lo) < 1e-5 * np.linalg.norm(lo), deg
+    for deg in (22.0, 27.0, 32.0):
+        e, f = at(deg)
+        h = 1e-10
+        grad = np.array([(tb.potential(0.0, e + h * u, k, base_reach)
+                          - tb.potential(0.0, e - h * u, k, base_reach)) / (2 * h)
+                         for u in np.eye(3)])
+        assert np.linalg.norm(f + grad) < 2e-4 * np.linalg.norm(f), deg
+
+
+def test_the_blend_of_a_touching_and_a_free_row_damps_with_its_own_stiffness(iso_gait):
+    """Half-way between a row that touches and one that does not, the blend carries half
+    the row's force and half its stiffness (the ratio of blended force to blended approach
+    is the full row's: the weight cancels).  The kernel's viscous damping reads it."""
+    from hipdyn.contact.table_law import table_stiffness
+    from hipdyn.wear.calibrated import MAP_CELLS
+
+    case = Case().replace(friction={"law": "none"})
+    k = HertzContact.from_case(case).stiffness
+    c = case.geometry.radial_clearance_m
+    n0 = np.array([0.0, 1.0, 0.0])
+    # the second row along the same direction, its reach 5 µm further: it does not touch
+    tb = _hertz_table([n0, n0], k, [c, c + 5e-6], period=2.0)
+    delta = 2e-6
+    e = (c + delta) * n0
+    size, approach, *_, stiff = table_stiffness(0.5, 2.0, *e, *tb.arrays(), 7, MAP_CELLS,
+                                                 0.0, 0.0)
+    f_row = k * delta**1.5
+    assert size == pytest.approx(0.5 * f_row, rel=1e-9, abs=0)
+    assert approach == pytest.approx(0.5 * delta, rel=1e-9, abs=0)
+    assert stiff == pytest.approx(0.5 * 1.5 * f_row / delta, rel=1e-9, abs=0)
+    # the kernel: F_N = F_el + 2ζ√m √k_lin δ̇ with the blend's stiffness
+    sim = Simulation(case, iso_gait, table=worn_table(tb), compile_now=False)
+    sim.memory["in_contact"] = True
+    sim.memory["impact_velocity_m_per_s"] = 1.0
+    ctx = sim.context(np.zeros((1, N_COLUMNS)))
+    rate = 0.01
+    head_rhs(0.5, np.concatenate([e, rate * n0]), ctx, np.zeros(6))
+    zn, chi = sim.params[0]["normal_damping_scale_sqrt_kg"], sim.params[0]["damping_chi"]
+    assert zn > 0.0
+    expected = 0.5 * f_row * (1.0 + chi * rate) + zn * np.sqrt(stiff) * rate
+    assert sim.scratch.state[0]["normal_force_N"] == pytest.approx(expected, rel=1e-9, abs=0)
+
+
+def test_the_kernel_reads_hertz_on_the_worn_clearance_beyond_the_table(iso_gait):
+    """A head centre 60° off every row: the compiled RHS sees Hertz on c_eff(n) (the cup's
+    wear along n included), not the no-force the rows alone would give."""
+    case = Case().replace(friction={"law": "none"}, wear={"mesh_level": 4})
+    head, cup = surfaces_for(case)
+    n0 = np.array([0.0, 1.0, 0.0])
+    k = HertzContact.from_case(case).stiffness
+    c = case.geometry.radial_clearance_m
+    tb = _hertz_table([n0, n0], k, c)
+    n = _turned(n0, 60.0)
+    # wear the cup by 1 µm about n, so that c_eff there is c + 1 µm
+    cup.add_depth(1e-6 * (cup.directions @ n > 0.8))
+    sim = Simulation(case, iso_gait, head, cup, table=worn_table(tb), compile_now=False)
+    sim.memory["in_contact"] = True
+    sim.memory["impact_velocity_m_per_s"] = 1.0
+    r = sim.scratch.rotation
+    ceff = effective_clearance(c, True, sim.depths.cup_m, sim.depths.head_m, r, *n)
+    assert ceff == pytest.approx(c + 1e-6, rel=1e-3, abs=0)
+    e = (ceff + 2e-6) * n
+    force = _rhs_force(sim, 0.3, e)
+    np.testing.assert_allclose(force, -k * (2e-6) ** 1.5 * n, rtol=1e-6, atol=0)

@@ -19,7 +19,9 @@ The cup's bearing sphere ends at the rim (:mod:`hipdyn.contact.rim`).  A head
 centre outside the bearing cone touches the rounded rim edge instead: there
 δ and n come from :func:`hipdyn.contact.rim.rim_contact` (n from the head centre
 towards the contact point p), the elastic force is the rim law ``K δ^m``
-(``rim_stiffness_N_per_m_pow``, ``rim_exponent``) on the locally worn edge
+(:mod:`hipdyn.contact.rim_law`: K and m at the contact's edge angle with
+microseparation, else the constant ``rim_stiffness_N_per_m_pow``, ``rim_exponent``)
+on the locally worn edge
 (δ less the cup's depth at p/|p| and the head's at Rᵀn), and the damping and
 friction laws are the sphere's.  Beyond the edge (the head has left the cup)
 the kernel applies no force and flags ``rim_status = BEYOND_EDGE``; the
@@ -36,13 +38,14 @@ from hipdyn.cells import cap_candidates
 from hipdyn.contact.law_kernels import (
     friction_coefficient,
     normal_force,
+    stiffness_damping_coefficient,
     tangential_damping_coefficient,
-    viscous_damping_coefficient,
 )
 from hipdyn.contact.lookup import depth_lookup, head_depth_lookup
 from hipdyn.contact.rim import ON_EDGE, ON_SPHERE, rim_contact
+from hipdyn.contact.rim_law import rim_law_at
 from hipdyn.contact.stick import stick_force
-from hipdyn.contact.table_law import table_contact
+from hipdyn.contact.table_law import table_stiffness
 
 
 @numba.njit(cache=True)
@@ -99,14 +102,15 @@ def foundation_force(ex, ey, ez, norm_e, clearance_m, foundation, offset, out):
 
 
 @numba.njit(cache=True, inline="never")
-def edge_contact(ex, ey, ez, rh, ax, ay, az, r_cup, cos_b, sin_b, r_edge, k_rim, m_rim, worn,
-                 cup_grid, head_grid, r):
-    """The head on the rim edge: status, δ on the worn edge [m], n, ``K δ^m`` [N] and the
-    contact point's direction p/|p| on the cup.
+def edge_contact(ex, ey, ez, rh, ax, ay, az, r_cup, cos_b, sin_b, r_edge, p, worn, cup_grid,
+                 head_grid, r):
+    """The head on the rim edge: status, δ on the worn edge [m], n, ``K(γ) δ^m(γ)`` [N],
+    the law's exponent m and the contact point's direction p/|p| on the cup.
 
     δ is :func:`hipdyn.contact.rim.rim_contact`'s less the cup's depth at p/|p|
-    and the head's at Rᵀn.  (A function of its own, so that the sphere's path
-    keeps its speed.)
+    and the head's at Rᵀn; the law is read at the contact's edge angle
+    ``γ = θ_b − ∠(n, axis)`` (:func:`hipdyn.contact.rim_law.rim_law_at`).  (A function
+    of its own, so that the sphere's path keeps its speed.)
     """
     status, delta, nx, ny, nz, qx, qy, qz = rim_contact(
         ex, ey, ez, rh, ax, ay, az, r_cup, cos_b, sin_b, r_edge)
@@ -115,8 +119,11 @@ def edge_contact(ex, ey, ez, rh, ax, ay, az, r_cup, cos_b, sin_b, r_edge, k_rim,
     if status == ON_EDGE and worn:
         delta -= depth_lookup(cup_grid, ux, uy, uz)
         delta -= head_depth_lookup(head_grid, r, nx, ny, nz)
+    gamma = math.atan2(sin_b, cos_b) - math.acos(min(max(nx * ax + ny * ay + nz * az, -1.0),
+                                                      1.0))
+    k_rim, m_rim = rim_law_at(p, gamma)
     f_elastic = k_rim * delta ** m_rim if delta > 0.0 else 0.0
-    return status, delta, nx, ny, nz, f_elastic, ux, uy, uz
+    return status, delta, nx, ny, nz, f_elastic, m_rim, ux, uy, uz
 
 
 @numba.njit(cache=True)
@@ -152,7 +159,6 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
     rax, ray, raz = p.rim_axis_x, p.rim_axis_y, p.rim_axis_z
     r_cup, rcos, rsin, r_edge = p.cup_radius_m, p.rim_cos_half_angle, p.rim_sin_half_angle, \
         p.rim_edge_radius_m
-    k_rim, m_rim = p.rim_stiffness_N_per_m_pow, p.rim_exponent
     stick_elastic, kappa = p.stick_elastic, p.tangential_stiffness_ratio
 
     ex, ey, ez = y[0], y[1], y[2]
@@ -180,6 +186,8 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
         return
     nx, ny, nz = ex / norm_e, ey / norm_e, ez / norm_e
     f_elastic = 0.0
+    k_table = 0.0
+    k_rim, m_rim, m_e = 0.0, 1.5, 1.5
     # the bearing cone θ(e) <= θ_b (three products: the rim costs nothing inside it)
     cos_axis = ex * rax + ey * ray + ez * raz
     on_edge = cos_axis < norm_e * rcos
@@ -189,9 +197,9 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
     node_sum = foundation is not None and table is None
     edge_law = on_edge and not node_sum
     if on_edge:
-        status, d_e, nxe, nye, nze, f_e, ux, uy, uz = edge_contact(
-            ex, ey, ez, rh, rax, ray, raz, r_cup, rcos, rsin, r_edge, k_rim, m_rim, worn,
-            cup_grid, head_grid, r)
+        status, d_e, nxe, nye, nze, f_e, m_e, ux, uy, uz = edge_contact(
+            ex, ey, ez, rh, rax, ray, raz, r_cup, rcos, rsin, r_edge, p, worn, cup_grid,
+            head_grid, r)
         st.rim_status = status
         st.cup_direction_x, st.cup_direction_y, st.cup_direction_z = ux, uy, uz
         if status != ON_EDGE:
@@ -213,6 +221,8 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
         x = (theta - (math.atan2(rsin, rcos) - width)) / width
         x = min(max(x, 0.0), 1.0)
         blend = x * x * (3.0 - 2.0 * x)
+        # the rim law at the edge's tangent point (hipdyn.contact.rim_law)
+        k_rim, m_rim = rim_law_at(p, 0.0)
     if edge_law:
         c_eff = norm_e - delta
     elif table is None:
@@ -221,9 +231,30 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
     else:
         # the worn-gap law calibrated on the solver (its δ is the approach past touching):
         # the gradient of a potential, so its direction m, not e/|e|, is the contact normal
-        f_elastic, delta, nx, ny, nz = table_contact(t, table.period_s, ex, ey, ez,
-                                                     table.phase_s, table.rows, table.levels,
-                                                     table.cells)
+        # beyond the rows' maps the table passes to Hertz on the worn clearance along e/|e|
+        base = effective_clearance(clear, worn, cup_grid, head_grid, r, nx, ny, nz)
+        f_elastic, delta, nx, ny, nz, k_table = table_stiffness(
+            t, table.period_s, ex, ey, ez, table.phase_s, table.rows, table.levels,
+            table.cells, stiffness, base)
+        if blend > 0.0:
+            # the edge law at the tangent point on the geometric approach along e/|e|, as
+            # the edge itself gives it at the cone: the force is continuous there (blended
+            # with the table's δ and direction instead, it jumped at the cone, 1096 -> 21 N
+            # on a cup worn 4.38 Mc, and RKF45 stepped across with 4-5 kN spikes)
+            d_geo = norm_e - base
+            f_r = k_rim * d_geo ** m_rim if d_geo > 0.0 else 0.0
+            gx = (1.0 - blend) * f_elastic * nx + blend * f_r * ex / norm_e
+            gy = (1.0 - blend) * f_elastic * ny + blend * f_r * ey / norm_e
+            gz = (1.0 - blend) * f_elastic * nz + blend * f_r * ez / norm_e
+            size = math.sqrt(gx * gx + gy * gy + gz * gz)
+            if size > 0.0:
+                nx, ny, nz = gx / size, gy / size, gz / size
+                delta = (1.0 - blend) * max(delta, 0.0) + blend * max(d_geo, 0.0)
+                k_r = m_rim * f_r / d_geo if d_geo > 0.0 else 0.0
+                k_table = (1.0 - blend) * k_table + blend * k_r
+            else:
+                delta = (1.0 - blend) * delta + blend * d_geo
+            f_elastic = size
         nrm[0], nrm[1], nrm[2] = nx, ny, nz
         c_eff = norm_e - delta
     st.effective_clearance_m = c_eff
@@ -256,10 +287,9 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
     exponent = 1.5
     hertz = foundation is None and table is None and not edge_law
     if edge_law:
-        exponent = m_rim
-    elif hertz or blend > 0.0:
-        if table is None:
-            f_elastic = stiffness * delta * math.sqrt(delta)
+        exponent = m_e
+    elif table is None and (hertz or blend > 0.0):
+        f_elastic = stiffness * delta * math.sqrt(delta)
         if blend > 0.0:
             f_elastic = (1.0 - blend) * f_elastic + blend * k_rim * delta ** m_rim
     if hertz and blend == 0.0:
@@ -269,9 +299,14 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
         # foundation's resultant, the table's force or the blend
         fn = f_elastic * (1.0 + chi * delta_dot / v_imp)
         fn = fn if fn > 0.0 else 0.0
+    # the linearised stiffness n F/δ of the damping and the elastic stick; on a table the
+    # rows' own, blended (hipdyn.contact.table_law.table_stiffness)
+    k_lin = exponent * f_elastic / delta
+    if table is not None and not edge_law:
+        k_lin = k_table
     if zn > 0.0:
         # fixed-ratio viscous damping (contact.damping = "viscous"): c(δ) δ̇
-        fn += viscous_damping_coefficient(zn, f_elastic, delta, exponent) * delta_dot
+        fn += stiffness_damping_coefficient(zn, k_lin) * delta_dot
         fn = fn if fn > 0.0 else 0.0
     if on_edge:
         st.rim_force_N = fn
@@ -297,7 +332,7 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
         kt, limit = 0.0, 0.0
         if stick_elastic:
             # the spring of the elastic stick, k_t = κ n F/δ, capped at the sliding µ F_N
-            kt = kappa * exponent * f_elastic / delta
+            kt = kappa * k_lin
             limit = friction_coefficient(p, slip, fn, u, False) * fn
             st.tangential_stiffness_N_per_m = kt
             st.friction_limit_N = limit

@@ -41,7 +41,19 @@ def viscous_damping_coefficient(scale_sqrt_kg, f_elastic, delta, exponent=1.5):
     """
     if delta <= 0.0 or f_elastic <= 0.0:
         return 0.0
-    return scale_sqrt_kg * math.sqrt(exponent * f_elastic / delta)
+    return stiffness_damping_coefficient(scale_sqrt_kg, exponent * f_elastic / delta)
+
+
+@numba.njit(cache=True)
+def stiffness_damping_coefficient(scale_sqrt_kg, stiffness_N_per_m):
+    """``c = 2ζ √(m k_lin)`` [N·s/m] from the linearised stiffness itself (0 when k ≤ 0).
+
+    The kernel's form: a worn-gap table blends its rows' own stiffnesses
+    (:func:`hipdyn.contact.table_law.table_stiffness`).
+    """
+    if stiffness_N_per_m <= 0.0:
+        return 0.0
+    return scale_sqrt_kg * math.sqrt(stiffness_N_per_m)
 
 
 @numba.njit(cache=True)

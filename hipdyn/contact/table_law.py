@@ -127,53 +127,127 @@ def curve(row, levels, x):
     return f, row[psi + i] + (x * f - math.exp(x0 + y0)) / (m + 1.0)
 
 
+#: a row's law passes to the base law beyond its map: from the map's border |a| or
+#: |b| = A to FADE_RANGE·A (gnomonic; 2A ≈ 35° off the row's direction), where its map has
+#: no data and the border's values would only be continued
+FADE_RANGE = 2.0
+
+
 @numba.njit(cache=True)
-def row_force(row, levels, cells, ex, ey, ez, norm):
-    """∇U [N] (the elastic force on the head is its negative) and δ [m] of one table row."""
+def map_coverage(x, half):
+    """Coverage S(x) of a map axis and dS/dx: 1 inside ``[−A, A]``, a smoothstep to 0 at
+    ``|x| = FADE_RANGE·A``."""
+    ax = abs(x)
+    if ax <= half:
+        return 1.0, 0.0
+    width = (FADE_RANGE - 1.0) * half
+    if ax >= half + width:
+        return 0.0, 0.0
+    u = (ax - half) / width
+    ds = -6.0 * u * (1.0 - u) / width
+    return 1.0 - u * u * (3.0 - 2.0 * u), (ds if x > 0.0 else -ds)
+
+
+@numba.njit(cache=True)
+def row_force(row, levels, cells, ex, ey, ez, norm, base_k, base_reach):
+    """∇U [N] (the elastic force on the head is its negative), δ [m] and the linearised
+    stiffness 1.5 F/δ [N/m] of one table row.
+
+    Inside its map the row's potential is the table's, ``U_j = λ Ψ_j(δ/λ)``.  Beyond it
+    (a head far off the calibration cycle's path: the relocation of a re-run with
+    microseparation) the map has no data, and the row passes to the base law, Hertz
+    ``K δ_b^1.5`` on the locally worn clearance (``δ_b = |e| − base_reach``): ``U = χ U_j
+    + (1 − χ) U_b`` with the coverage ``χ = S(a) S(b)`` (:func:`map_coverage`).  Until
+    2026-12-25 a row more than 60° off gave no force, and one between its map's border and
+    60° the border's values continued: those held the relocated head of microseparation
+    re-runs by accident (faded to no force instead, 7 of 8 replayed re-runs of a 5-Mc run
+    pushed the head 25 µm into the cup within 5 % of the cycle).  ``base_k = 0``
+    fades the row to no force.  ``∇U_b`` is taken along e/|e| (the worn clearance's own
+    gradient neglected, as the kernel's sphere law does).
+    """
     n0x, n0y, n0z = row[NORMAL], row[NORMAL + 1], row[NORMAL + 2]
     t1x, t1y, t1z = row[TANGENT_1], row[TANGENT_1 + 1], row[TANGENT_1 + 2]
     t2x, t2y, t2z = row[TANGENT_2], row[TANGENT_2 + 1], row[TANGENT_2 + 2]
     half, stretch = row[HALF_RANGE], row[STRETCH]
     dn = ex * n0x + ey * n0y + ez * n0z
-    if dn <= 0.5 * norm:
-        # more than 60° off the row's direction: far outside its map, no contact there
-        return 0.0, 0.0, 0.0, -norm
-    a = (ex * t1x + ey * t1y + ez * t1z) / dn
-    b = (ex * t2x + ey * t2y + ez * t2z) / dn
+    chi, a, b, sa_, sb_, dsa, dsb = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if dn > 0.0:
+        a = (ex * t1x + ey * t1y + ez * t1z) / dn
+        b = (ex * t2x + ey * t2y + ez * t2z) / dn
+        sa_, dsa = map_coverage(a, half)
+        sb_, dsb = map_coverage(b, half)
+        chi = sa_ * sb_
+    # the base law's share: Hertz on the worn clearance along e/|e| (none: the row's own
+    # approach, and -|e| where the row has no coverage, as a row without contact)
+    db = norm - base_reach if base_k > 0.0 else -norm
+    ub, fb, kb = 0.0, 0.0, 0.0
+    if db > 0.0 and chi < 1.0:
+        fb = base_k * db * math.sqrt(db)
+        ub = 0.4 * fb * db
+        kb = 1.5 * fb / db
+    if chi <= 0.0:
+        w = fb / norm
+        return w * ex, w * ey, w * ez, db, kb
     smap = CURVE + 3 * levels
     s, sa, sb = map_value(row, smap, cells, half, stretch, a, b)
     d = norm - s
-    if d <= 0.0:
-        return 0.0, 0.0, 0.0, d
-    ll, la, lb = map_value(row, smap + cells * cells, cells, half, stretch, a, b)
-    lam = math.exp(ll)
-    x = d / lam
-    f, psi = curve(row, levels, x)
-    # ∇a = (t₁ − a n_j)/(e·n_j), ∇b likewise; ∇δ = e/|e| − s_a ∇a − s_b ∇b; ∇λ = λ ∇ log λ
+    gx, gy, gz, ut, kt = 0.0, 0.0, 0.0, 0.0, 0.0
+    # ∇a = (t₁ − a n_j)/(e·n_j), ∇b likewise
     gax, gay, gaz = (t1x - a * n0x) / dn, (t1y - a * n0y) / dn, (t1z - a * n0z) / dn
     gbx, gby, gbz = (t2x - b * n0x) / dn, (t2y - b * n0y) / dn, (t2z - b * n0z) / dn
-    c = (psi - x * f) * lam
-    kx = ex / norm - sa * gax - sb * gbx
-    ky = ey / norm - sa * gay - sb * gby
-    kz = ez / norm - sa * gaz - sb * gbz
-    gx = f * kx + c * (la * gax + lb * gbx)
-    gy = f * ky + c * (la * gay + lb * gby)
-    gz = f * kz + c * (la * gaz + lb * gbz)
-    return gx, gy, gz, d
+    if d > 0.0:
+        ll, la, lb = map_value(row, smap + cells * cells, cells, half, stretch, a, b)
+        lam = math.exp(ll)
+        x = d / lam
+        f, psi = curve(row, levels, x)
+        # ∇δ = e/|e| − s_a ∇a − s_b ∇b; ∇λ = λ ∇ log λ
+        c = (psi - x * f) * lam
+        kx = ex / norm - sa * gax - sb * gbx
+        ky = ey / norm - sa * gay - sb * gby
+        kz = ez / norm - sa * gaz - sb * gbz
+        gx = f * kx + c * (la * gax + lb * gbx)
+        gy = f * ky + c * (la * gay + lb * gby)
+        gz = f * kz + c * (la * gaz + lb * gbz)
+        ut = lam * psi
+        kt = 1.5 * f / d
+    if chi >= 1.0:
+        return gx, gy, gz, d, kt
+    # U = χ U_j + (1 − χ) U_b: ∇U = χ ∇U_j + (1 − χ) ∇U_b + (U_j − U_b) ∇χ
+    w = (1.0 - chi) * fb / norm
+    ca, cb = (ut - ub) * dsa * sb_, (ut - ub) * sa_ * dsb
+    return (chi * gx + w * ex + ca * gax + cb * gbx,
+            chi * gy + w * ey + ca * gay + cb * gby,
+            chi * gz + w * ez + ca * gaz + cb * gbz,
+            chi * d + (1.0 - chi) * db if base_k > 0.0 else d, chi * kt + (1.0 - chi) * kb)
 
 
 @numba.njit(cache=True)
-def table_contact(t, period, ex, ey, ez, phase, rows, levels, cells):
+def table_contact(t, period, ex, ey, ez, phase, rows, levels, cells, base_k, base_reach):
     """Elastic force size F [N], approach δ [m] and its direction at time t (compiled).
 
     The form the dynamics kernel calls in place of ``δ = |e| − c_eff(n)`` and
     ``K δ^1.5``: the force on the head is ``−F m`` with the unit vector
     ``m = ∇U/|∇U|`` returned (``e/|e|`` when no row touches).  Linear in phase
-    between the two rows around t (periodic).
+    between the two rows around t (periodic).  ``base_k`` [N/m^1.5] and ``base_reach``
+    [m]: the law beyond the rows' maps (:func:`row_force`; ``base_k = 0``: none); the
+    kernel's :func:`hipdyn.contact.kernel.contact` passes Hertz on the worn clearance.
+    """
+    return table_stiffness(t, period, ex, ey, ez, phase, rows, levels, cells, base_k,
+                           base_reach)[:5]
+
+
+@numba.njit(cache=True)
+def table_stiffness(t, period, ex, ey, ez, phase, rows, levels, cells, base_k, base_reach):
+    """:func:`table_contact`'s five values and the blend's linearised stiffness [N/m].
+
+    The stiffness is the rows' own ``1.5 F/δ`` blended with their weights: the ratio of
+    the blended force to the blended approach is not, where one row touches and the
+    other does not (a weight w cancels from ``w F / w δ``, and the hysteresis damping
+    took the full row's stiffness for a force w times the row's).
     """
     norm = math.sqrt(ex * ex + ey * ey + ez * ez)
     if norm <= 0.0:
-        return 0.0, -1.0, 0.0, 1.0, 0.0
+        return 0.0, -1.0, 0.0, 1.0, 0.0, 0.0
     ph = t - period * math.floor(t / period)
     m = phase.shape[0]
     j = 0
@@ -186,17 +260,20 @@ def table_contact(t, period, ex, ey, ez, phase, rows, levels, cells):
     t1 = phase[j] + (period if j <= i and i >= 0 else 0.0)
     w = (ph - t0) / (t1 - t0) if t1 > t0 else 0.0
     w = min(max(w, 0.0), 1.0)
-    ax, ay, az, d0 = row_force(rows[i], levels, cells, ex, ey, ez, norm)
-    bx, by, bz, d1 = row_force(rows[j], levels, cells, ex, ey, ez, norm)
+    ax, ay, az, d0, k0 = row_force(rows[i], levels, cells, ex, ey, ez, norm, base_k,
+                                   base_reach)
+    bx, by, bz, d1, k1 = row_force(rows[j], levels, cells, ex, ey, ez, norm, base_k,
+                                   base_reach)
     gx = (1.0 - w) * ax + w * bx
     gy = (1.0 - w) * ay + w * by
     gz = (1.0 - w) * az + w * bz
     size = math.sqrt(gx * gx + gy * gy + gz * gz)
     if size <= 0.0:
-        return 0.0, (1.0 - w) * d0 + w * d1, ex / norm, ey / norm, ez / norm
+        return 0.0, (1.0 - w) * d0 + w * d1, ex / norm, ey / norm, ez / norm, 0.0
     # the approach of the rows that touch (one row may touch before the other)
     delta = (1.0 - w) * max(d0, 0.0) + w * max(d1, 0.0)
-    return size, delta, gx / size, gy / size, gz / size
+    stiff = (1.0 - w) * k0 + w * k1
+    return size, delta, gx / size, gy / size, gz / size, stiff
 
 
 #: the tangential step of :func:`pendulum_curvature` [m]: far below the map's node spacing
@@ -216,7 +293,8 @@ def pendulum_curvature(t, period, ex, ey, ez, nx, ny, nz, phase, rows, levels, c
     tangential block (two one-sided probes of :data:`PROBE_STEP_M`), divided by F; 0 when
     no row touches or no direction restores.
     """
-    f0, _, m0x, m0y, m0z = table_contact(t, period, ex, ey, ez, phase, rows, levels, cells)
+    f0, _, m0x, m0y, m0z = table_contact(t, period, ex, ey, ez, phase, rows, levels, cells,
+                                         0.0, 0.0)
     if f0 <= 0.0:
         return 0.0
     # tangents of m: t1 ⟂ m from the axis least aligned with it, t2 = m × t1
@@ -231,9 +309,9 @@ def pendulum_curvature(t, period, ex, ey, ez, nx, ny, nz, phase, rows, levels, c
     t2x, t2y, t2z = ny * t1z - nz * t1y, nz * t1x - nx * t1z, nx * t1y - ny * t1x
     h = PROBE_STEP_M
     f1, _, m1x, m1y, m1z = table_contact(t, period, ex + h * t1x, ey + h * t1y, ez + h * t1z,
-                                         phase, rows, levels, cells)
+                                         phase, rows, levels, cells, 0.0, 0.0)
     f2, _, m2x, m2y, m2z = table_contact(t, period, ex + h * t2x, ey + h * t2y, ez + h * t2z,
-                                         phase, rows, levels, cells)
+                                         phase, rows, levels, cells, 0.0, 0.0)
     # ∂(F m)/∂e along t_j, projected on t_i: the block k_ij (per h)
     d1x, d1y, d1z = f1 * m1x - f0 * m0x, f1 * m1y - f0 * m0y, f1 * m1z - f0 * m0z
     d2x, d2y, d2z = f2 * m2x - f0 * m0x, f2 * m2y - f0 * m0y, f2 * m2z - f0 * m0z

@@ -259,7 +259,7 @@ def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
     scratch, foundation, table = ctx.scratch, ctx.foundation, ctx.table
     p, mem, acc = params[0], memory[0], accumulators[0]
     clear, v_floor = p.radial_clearance_m, p.impact_velocity_floor_m_per_s
-    wear_on, max_pen = p.wear_on, p.max_penetration_m
+    wear_on, max_pen, overload = p.wear_on, p.max_penetration_m, p.overload_force_N
     st, ftn = scratch.state[0], scratch.friction_force_N
     rim = (p.head_radius_m, p.rim_axis_x, p.rim_axis_y, p.rim_axis_z, p.cup_radius_m,
            p.rim_cos_half_angle, p.rim_sin_half_angle, p.rim_edge_radius_m)
@@ -305,6 +305,8 @@ def head_observer(t_old, y_old, t_new, y_new, h, out_index, ctx):
     mem.slip_speed_prev_m_per_s = slip
     mem.normal_force_prev_N = fn
     acc.peak_normal_force_N = max(acc.peak_normal_force_N, fn)
+    if fn > overload > 0.0:
+        acc.overload_time_s += dt
     acc.max_penetration_m = max(acc.max_penetration_m, delta)
     acc.max_slip_speed_m_per_s = max(acc.max_slip_speed_m_per_s, slip)
     acc.peak_friction_force_N = max(acc.peak_friction_force_N,

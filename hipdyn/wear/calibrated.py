@@ -50,7 +50,7 @@ from hipdyn.contact.gap import (
     profile_branch,
     tangent_basis,
 )
-from hipdyn.contact.table_law import CURVE, map_value, row_length, table_contact
+from hipdyn.contact.table_law import CURVE, map_coverage, map_value, row_length, table_contact
 from hipdyn.layout import WornTable
 from hipdyn.wear.kinematics import MIN_FORCE_N, CycleKinematics
 from hipdyn.wear.solve_chains import adopt, solver_copy
@@ -142,18 +142,22 @@ class WornContactTable:
             self._arrays = table_arrays(self)
         return self._arrays
 
-    def force(self, t: float, e) -> np.ndarray:
-        """Elastic force [N] on the head at head centre e [m] and time t (the compiled law)."""
+    def force(self, t: float, e, base_k: float = 0.0, base_reach: float = 0.0) -> np.ndarray:
+        """Elastic force [N] on the head at head centre e [m] and time t (the compiled law;
+        ``base_k``, ``base_reach``: the law beyond the maps, as :meth:`potential`)."""
         size, _, mx, my, mz = table_contact(float(t), self.period_s, float(e[0]), float(e[1]),
                                             float(e[2]), *self.arrays(),
-                                            self.log_force.shape[1], self.reach_map_m.shape[1])
+                                            self.log_force.shape[1], self.reach_map_m.shape[1],
+                                            float(base_k), float(base_reach))
         return -size * np.array([mx, my, mz])
 
-    def potential(self, t: float, e) -> float:
+    def potential(self, t: float, e, base_k: float = 0.0, base_reach: float = 0.0) -> float:
         """The potential U [J] whose negative gradient :meth:`force` is (values only).
 
-        ``U = Σ_rows w λ Ψ(δ/λ)`` from the map values and the curve's closed-form
-        integral; tests differentiate it numerically against the compiled gradient.
+        ``U = Σ_rows w [χ λ Ψ(δ/λ) + (1 − χ) U_b]`` from the map values, the curve's
+        integral by quadrature and the base law ``U_b = (2/5) K δ_b^2.5`` beyond the
+        maps (:func:`hipdyn.contact.table_law.row_force`); tests differentiate it
+        numerically against the compiled gradient.
         """
         phase, rows = self.arrays()
         levels, cells = self.log_force.shape[1], self.reach_map_m.shape[1]
@@ -165,19 +169,23 @@ class WornContactTable:
         w = min(max((ph - t0) / (t1 - t0), 0.0), 1.0) if t1 > t0 else 0.0
         e = np.asarray(e, dtype=float)
         norm = float(np.linalg.norm(e))
+        db = norm - base_reach
+        ub = 0.4 * base_k * db ** 2.5 if base_k > 0.0 and db > 0.0 else 0.0
         out = 0.0
         for k, wk in ((i, 1.0 - w), (j, w)):
             row = rows[k]
             dn = float(e @ row[0:3])
-            if dn <= 0.5 * norm:
+            if dn <= 0.0:
+                out += wk * ub
                 continue
             a, b = float(e @ row[3:6]) / dn, float(e @ row[6:9]) / dn
+            chi = map_coverage(a, row[9])[0] * map_coverage(b, row[9])[0]
             smap = CURVE + 3 * levels
             s = map_value(row, smap, cells, row[9], row[10], a, b)[0]
             lam = math.exp(map_value(row, smap + cells * cells, cells, row[9], row[10], a,
                                      b)[0])
-            if norm > s:
-                out += wk * lam * _curve_integral(row, levels, (norm - s) / lam)
+            ut = lam * _curve_integral(row, levels, (norm - s) / lam) if norm > s else 0.0
+            out += wk * (chi * ut + (1.0 - chi) * ub)
         return out
 
 
@@ -513,7 +521,7 @@ def _jacobians(time_s, centre, force, min_force, period, phase, rows, levels, ce
                 m = n + (h if s == 0 else -h) * d
                 m *= rho / math.sqrt(m @ m)
                 size, _, mx, my, mz = table_contact(time_s[j], period, m[0], m[1], m[2],
-                                                    phase, rows, levels, cells)
+                                                    phase, rows, levels, cells, 0.0, 0.0)
                 if size <= 0.0:
                     ok = False
                 r[s, 0], r[s, 1], r[s, 2] = mx, my, mz

@@ -5,6 +5,8 @@ load and the worn geometry?  Each returns (kind, text) warnings for the summary,
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from hipdyn.gait.cycle import GaitCycle
@@ -15,6 +17,14 @@ from hipdyn.wear.kinematics import CycleKinematics, contact_normals
 SLIDING_TOLERANCE = 0.05
 #: the peak contact force may exceed the peak load by this factor
 PEAK_FORCE_FACTOR = 1.2
+#: ... for less than this time in a cycle: a short impact the model predicts, not an
+#: overload [s].  A microseparation cycle's relocation sweeps the head centre round the
+#: clearance at up to 0.5 m/s, and the centripetal force of that sweep (m v²/c) exceeded
+#: 1.2× the load for 20–60 µs in the re-runs of the 5-Mc sensitivity runs; its peak is not
+#: converged in the integrator's tolerance (1.1–1.7× the load from one rtol to the next:
+#: docs/edge_loading.md §9).  The blown-up friction dynamics of a worn cup stayed above it
+#: for whole stance phases.
+OVERLOAD_TIME_LIMIT_S = 1e-3
 #: coal's rim overlap beyond the contact-centre penetration that is worth a warning [m]
 RIM_OVERLAP_LIMIT_M = 0.5e-6
 #: a re-run of the dynamics taking this many times the previous one's RHS evaluations has
@@ -32,12 +42,27 @@ def add_warnings(warnings: list[str], found: list[tuple[str, str]]) -> None:
             warnings.append(f"{tag} {text}")
 
 
-def peak_force_excess(measured: list, gait: GaitCycle) -> tuple[float, float] | None:
-    """(peak contact force, peak load) [N] when the force exceeds :data:`PEAK_FORCE_FACTOR`
-    × the load, else None."""
+def peak_force_excess(measured: list, gait: GaitCycle) -> tuple[float, float, float] | None:
+    """(peak contact force [N], peak load [N], the longest time above
+    :data:`PEAK_FORCE_FACTOR` × the load in one cycle [s]) when the force exceeds it, else
+    None.  A cycle that did not time it (no ``overload_time_s``) counts as overloaded
+    throughout."""
     peak_load = gait.peak_force_N()
     peak = max(m.stats["peak_contact_force_N"] for m in measured)
-    return (peak, peak_load) if peak > PEAK_FORCE_FACTOR * peak_load else None
+    if peak <= PEAK_FORCE_FACTOR * peak_load:
+        return None
+    over = max(m.stats.get("overload_time_s", math.inf) for m in measured)
+    return peak, peak_load, over
+
+
+def _duration(seconds: float) -> str:
+    """A cycle's overload time for a message ("a whole cycle" when it was not timed)."""
+    return "a cycle (not timed)" if not math.isfinite(seconds) else f"{seconds * 1e3:.2f} ms"
+
+
+def _impact(excess) -> bool:
+    """Whether a force excess is a short impact (:data:`OVERLOAD_TIME_LIMIT_S`)."""
+    return excess[2] < OVERLOAD_TIME_LIMIT_S
 
 
 def guard_warnings(measured: list, gait: GaitCycle, head_radius_m: float,
@@ -64,11 +89,12 @@ def guard_warnings(measured: list, gait: GaitCycle, head_radius_m: float,
                        "or the contact point jumps; wear from this cycle is suspect"))
             break
     excess = peak_force_excess(measured, gait)
-    if excess:
-        peak, peak_load = excess
+    if excess and not _impact(excess):
+        peak, peak_load, _ = excess
         out.append(("peak force", f"update {update}: peak contact force {peak:.0f} N exceeds "
-                   f"{PEAK_FORCE_FACTOR}× the peak load {peak_load:.0f} N: impacts or a "
-                   "contact law inconsistent with the worn geometry"))
+                   f"{PEAK_FORCE_FACTOR}× the peak load {peak_load:.0f} N for more than "
+                   f"{OVERLOAD_TIME_LIMIT_S * 1e3:g} ms of a cycle: a contact law "
+                   "inconsistent with the worn geometry, or a vibration"))
     return out
 
 
@@ -119,9 +145,10 @@ def broken_dynamics(measured: list, gait: GaitCycle, previous_rhs: int | None) -
 
     Three physical guards, any one failing:
 
-    * a peak contact force above :data:`PEAK_FORCE_FACTOR` × the peak load (an impact or
-      a contact law inconsistent with the worn geometry: the blown-up friction dynamics
-      of a worn cup reached 5–23 kN under a 3 kN load);
+    * a contact force above :data:`PEAK_FORCE_FACTOR` × the peak load for
+      :data:`OVERLOAD_TIME_LIMIT_S` or more of a cycle (a contact law inconsistent with
+      the worn geometry: the blown-up friction dynamics of a worn cup reached 5–23 kN
+      under a 3 kN load; a shorter excess is an impact, a relocation's say);
     * loss of contact during stance (after the head first touches the cup in the cycle, a
       time-series row with the load above :data:`STANCE_LOAD_FRACTION` of its peak and no
       contact force);
@@ -131,9 +158,9 @@ def broken_dynamics(measured: list, gait: GaitCycle, previous_rhs: int | None) -
 
     col = {name: i for i, name in enumerate(TIMESERIES_COLUMNS)}
     excess = peak_force_excess(measured, gait)
-    if excess:
+    if excess and not _impact(excess):
         return (f"peak contact force {excess[0]:.0f} N, more than {PEAK_FORCE_FACTOR}× the "
-                f"peak load {excess[1]:.0f} N")
+                f"peak load {excess[1]:.0f} N for {_duration(excess[2])}")
     peak_load = gait.peak_force_N()
     for m in measured:
         load = np.linalg.norm(m.rows[:, [col["load_x_N"], col["load_y_N"], col["load_z_N"]]],
