@@ -19,11 +19,11 @@ SLIDING_TOLERANCE = 0.05
 PEAK_FORCE_FACTOR = 1.2
 #: ... for less than this time in a cycle: a short impact the model predicts, not an
 #: overload [s].  A microseparation cycle's relocation sweeps the head centre round the
-#: clearance at up to 0.5 m/s, and the centripetal force of that sweep (m v²/c) exceeded
-#: 1.2× the load for 20–60 µs in the re-runs of the 5-Mc sensitivity runs; its peak is not
-#: converged in the integrator's tolerance (1.1–1.7× the load from one rtol to the next:
-#: docs/edge_loading.md §9).  The blown-up friction dynamics of a worn cup stayed above it
-#: for whole stance phases.
+#: clearance at up to 0.5 m/s; pressed on the cup by that sweep (m v²/c) it strikes the
+#: wall, and in the re-runs of the 5-Mc sensitivity runs the force exceeded 1.2× the load
+#: for 29–46 µs; its peak is not converged in the integrator's tolerance (1.0–1.7× the
+#: load from one rtol to the next: docs/edge_loading.md §9).  The blown-up friction
+#: dynamics of a worn cup stayed above it for whole stance phases.
 OVERLOAD_TIME_LIMIT_S = 1e-3
 #: coal's rim overlap beyond the contact-centre penetration that is worth a warning [m]
 RIM_OVERLAP_LIMIT_M = 0.5e-6
