@@ -21,6 +21,12 @@ from hipdyn.simulate import CycleResult
 
 __all__ = ["RunState", "checkpoint_arrays", "read_checkpoint", "restore_state"]
 
+#: the JSON stand-in of an array of the schedule's state stored beside it in the npz
+#: (``{ARRAY_REF: key}``; :func:`checkpoint_arrays`, :func:`read_checkpoint`)
+ARRAY_REF = "__npz_array__"
+#: the npz keys of those arrays: this prefix and a running number
+_SCHEDULE_ARRAY = "schedule_array_"
+
 
 @dataclass
 class RunState:
@@ -38,10 +44,63 @@ class RunState:
     totals: dict = field(default_factory=lambda: {
         "rhs_evaluations": 0, "steps_accepted": 0, "steps_rejected": 0, "wall_time_s": 0.0,
         "cycles_simulated": 0, "simulated_time_s": 0.0})
+    #: (row, its JSON) of the history rows already serialised (:func:`history_json`)
+    history_text: list = field(default_factory=list, repr=False, compare=False)
+
+
+def history_json(st: RunState) -> str:
+    """``json.dumps(jsonable(st.history))``, serialising only the rows new since the last call.
+
+    The history grows by one row an update and its rows are not changed once appended:
+    serialised whole at every checkpoint it cost O(updates²), 1.6 s of CPU over the
+    163 checkpoints of a 20-Mc run and growing as the square of the horizon.  A row is
+    taken from the cache only while it is the very object cached (a history replaced or
+    cut, as a restored one, is serialised again from there).
+    """
+    cache, rows = st.history_text, st.history
+    k = 0
+    while k < len(cache) and k < len(rows) and cache[k][0] is rows[k]:
+        k += 1
+    del cache[k:]
+    cache.extend((row, json.dumps(jsonable(row))) for row in rows[k:])
+    return "[" + ", ".join(text for _, text in cache) + "]"
+
+
+def _split_arrays(value, arrays: dict):
+    """``value`` with every numpy array of two or more elements replaced by ``{ARRAY_REF: key}``
+    and stored in ``arrays[key]`` (binary, bit for bit); the rest as :func:`jsonable`.
+
+    The schedule's state carries the placements and Newton Jacobians of every row
+    (~16 000 floats on the founding cycle): as JSON text they took 18 ms a checkpoint,
+    3.0 s of CPU over a 20-Mc run.
+    """
+    if isinstance(value, dict):
+        return {k: _split_arrays(v, arrays) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_split_arrays(v, arrays) for v in value]
+    if isinstance(value, np.ndarray) and value.size > 1:
+        key = f"{_SCHEDULE_ARRAY}{len(arrays)}"
+        arrays[key] = value
+        return {ARRAY_REF: key}
+    return jsonable(value)
+
+
+def _join_arrays(value, arrays: dict):
+    """The inverse of :func:`_split_arrays` on a checkpoint's ``arrays`` (KeyError: one is
+    missing)."""
+    if isinstance(value, dict):
+        if set(value) == {ARRAY_REF}:
+            return np.array(arrays[str(value[ARRAY_REF])])
+        return {k: _join_arrays(v, arrays) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_join_arrays(v, arrays) for v in value]
+    return value
 
 
 def checkpoint_arrays(st: RunState, head, cup, case_toml: str) -> dict[str, np.ndarray]:
     """The arrays of ``checkpoint.npz`` after an update."""
+    schedule: dict[str, np.ndarray] = {}
+    schedule_json = json.dumps(_split_arrays(st.schedule, schedule))
     arrays = {
         "update": np.array(st.update), "mc_done": np.array(st.mc_done),
         "head_depth_m": head.depth_m, "cup_depth_m": cup.depth_m,
@@ -50,14 +109,15 @@ def checkpoint_arrays(st: RunState, head, cup, case_toml: str) -> dict[str, np.n
         "head_severe_depth_m": head.severe_depth_m, "cup_severe_depth_m": cup.severe_depth_m,
         "head_stripe_moments": head.stripe_moments, "cup_stripe_moments": cup.stripe_moments,
         "head_stripe_frame": _frame(head), "cup_stripe_frame": _frame(cup),
-        "history_json": np.array(json.dumps(jsonable(st.history))),
+        "history_json": np.array(history_json(st)),
         "totals_json": np.array(json.dumps(st.totals)),
         "warnings_json": np.array(json.dumps(st.warnings)),
-        "schedule_json": np.array(json.dumps(jsonable(st.schedule))),
+        "schedule_json": np.array(schedule_json),
         "measured_json": np.array(json.dumps([
             {"stats": jsonable(m.stats), "counters": m.counters, "wall_time_s": m.wall_time_s}
             for m in st.measured])),
         "case_toml": np.array(case_toml),
+        **schedule,
     }
     for k, m in enumerate(st.measured):
         arrays[f"measured_rows_{k}"] = m.rows
@@ -114,7 +174,8 @@ def read_checkpoint(path: Path, n_head: int, n_cup: int) -> dict:
                "history": json.loads(str(z["history_json"])),
                "totals": json.loads(str(z["totals_json"])),
                "warnings": json.loads(str(extra.get("warnings_json", "[]"))),
-               "schedule": json.loads(str(extra.get("schedule_json", "{}"))),
+               "schedule": _join_arrays(json.loads(str(extra.get("schedule_json", "{}"))),
+                                        extra),
                "measured": [_cycle_result(info, np.asarray(extra[f"measured_rows_{k}"]))
                             for k, info in enumerate(measured_info)],
                "first_rows": extra.get("first_rows"),

@@ -177,6 +177,63 @@ def test_checkpoint_round_trip_keeps_measured_cycles_and_schedule_state(tmp_path
         assert a.stats == b.stats and a.counters == b.counters
 
 
+def test_checkpoint_keeps_the_schedules_arrays_binary_and_bit_for_bit(tmp_path):
+    from hipdyn.checkpoint import ARRAY_REF
+    from hipdyn.errors import ResultsError
+    from hipdyn.results import open_npz
+
+    head, cup = _Surface(4), _Surface(4)
+    rng = np.random.default_rng(7)
+    normals = rng.normal(size=(1000, 3))
+    jac = rng.normal(size=(1000, 2, 2))
+    steps = np.arange(6, dtype=np.int64)              # an integer array keeps its dtype
+    schedule = {"last_rate": 0.1 + 0.2, "placements": [normals, normals[:10] * np.pi],
+                "jacobians": [jac, None], "counts": steps, "one": np.array([2.5]),
+                "reruns": {"nested": [np.full(3, 1 / 3)]}}
+    st = RunState(update=1, mc_done=0.5, schedule=schedule)
+    write_npz_atomic(tmp_path / "c.npz", **checkpoint_arrays(st, head, cup, "a = 1"))
+    with open_npz(tmp_path / "c.npz", "checkpoint") as f:
+        text = str(f["schedule_json"])
+    # the 16 000 floats are not in the JSON text: each array is a reference
+    assert len(text) < 1000 and text.count(ARRAY_REF) == 5
+    back = read_checkpoint(tmp_path / "c.npz", 4, 4)["schedule"]
+    np.testing.assert_array_equal(back["placements"][0], normals)
+    np.testing.assert_array_equal(back["placements"][1], normals[:10] * np.pi)
+    np.testing.assert_array_equal(back["jacobians"][0], jac)
+    assert back["jacobians"][1] is None and back["last_rate"] == 0.1 + 0.2
+    assert back["counts"].dtype == np.int64 and back["counts"].tolist() == list(range(6))
+    assert back["one"] == [2.5]                       # a single value stays JSON
+    np.testing.assert_array_equal(back["reruns"]["nested"][0], np.full(3, 1 / 3))
+    # a missing array is a damaged checkpoint, one line
+    z = dict(np.load(tmp_path / "c.npz"))
+    z.pop("schedule_array_0")
+    write_npz_atomic(tmp_path / "d.npz", **z)
+    with pytest.raises(ResultsError, match="damaged"):
+        read_checkpoint(tmp_path / "d.npz", 4, 4)
+
+
+def test_history_json_serialises_new_rows_only_and_equals_the_plain_dump():
+    import json
+
+    from hipdyn.checkpoint import history_json
+    from hipdyn.results import jsonable
+
+    st = RunState()
+    assert history_json(st) == json.dumps([])
+    for k in range(5):
+        st.history.append({"update": k, "Mc": 0.1 * k, "rate": np.float64(1 / (k + 1)),
+                           "v": np.arange(2) * 0.5})
+        assert history_json(st) == json.dumps(jsonable(st.history))
+    assert len(st.history_text) == 5
+    cached = st.history_text[0][1]
+    assert history_json(st) == json.dumps(jsonable(st.history))
+    assert st.history_text[0][1] is cached            # an old row is not serialised again
+    # a history replaced from the second row on (a restored run's) is serialised afresh
+    st.history[1:] = [{"update": 9, "Mc": 2.0}]
+    assert history_json(st) == json.dumps(jsonable(st.history))
+    assert st.history_text[0][1] is cached and len(st.history_text) == 2
+
+
 def test_broken_dynamics_names_each_guard():
     from hipdyn.gait import iso14242_1
     from hipdyn.layout import TIMESERIES_COLUMNS
