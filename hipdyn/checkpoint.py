@@ -10,6 +10,8 @@ resumed from it continues exactly as the uninterrupted one would.
 from __future__ import annotations
 
 import json
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -164,10 +166,14 @@ def read_checkpoint(path: Path, n_head: int, n_cup: int) -> dict:
     """
     keys = ("update", "mc_done", "head_depth_m", "cup_depth_m", "history_json", "totals_json")
     z = npz_arrays(path, "checkpoint", keys)
-    with open_npz(path, "checkpoint") as f:
-        extra = {k: f[k] for k in f.files if k not in keys}
     damaged = (f"{path}: the checkpoint is damaged ({{}}); start the run again with "
                "'hipdyn run --force'")
+    with open_npz(path, "checkpoint") as f:
+        try:
+            extra = {k: f[k] for k in f.files if k not in keys}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+            # a member whose bytes are damaged (a CRC or deflate error) reads only here
+            raise ResultsError(damaged.format(f"{type(exc).__name__}: {exc}")) from None
     try:
         measured_info = json.loads(str(extra.get("measured_json", "[]")))
         out = {"update": int(z["update"]), "mc_done": float(z["mc_done"]),

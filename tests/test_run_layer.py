@@ -210,6 +210,14 @@ def test_checkpoint_keeps_the_schedules_arrays_binary_and_bit_for_bit(tmp_path):
     write_npz_atomic(tmp_path / "d.npz", **z)
     with pytest.raises(ResultsError, match="damaged"):
         read_checkpoint(tmp_path / "d.npz", 4, 4)
+    # a flipped byte inside a referenced array's member is a damaged checkpoint too, one
+    # line (a CRC error surfaces only when that member is read)
+    raw = bytearray((tmp_path / "c.npz").read_bytes())
+    at = raw.find(b"schedule_array_0.npy")
+    raw[at + 400] ^= 0xFF
+    (tmp_path / "e.npz").write_bytes(bytes(raw))
+    with pytest.raises(ResultsError, match="damaged"):
+        read_checkpoint(tmp_path / "e.npz", 4, 4)
 
 
 def test_history_json_serialises_new_rows_only_and_equals_the_plain_dump():
