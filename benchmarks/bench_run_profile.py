@@ -18,6 +18,7 @@ argument parser):
 * the calibrated force tables (``build_table``, count);
 * the dynamics (``integrate_head``, calls);
 * the run's end (``_finish``: impingement, film, files);
+* the run's peak memory (the child's largest resident set);
 
 then the CPU and wall of ``hipdyn --version`` and ``hipdyn run --help`` in
 fresh processes, and what a ``run --no-wear --cycles 1`` costs beyond the simulation
@@ -136,7 +137,11 @@ cpu_all, wall = time.process_time() - t0, time.perf_counter() - w0
 counts = {"FFT convolutions (all half-space solves)":
           sum(getattr(s, "convolutions", 0) for s in solvers),
           "direct displacement updates": sum(getattr(s, "direct_updates", 0) for s in solvers)}
+import resource
+# the child's peak resident memory (Linux reports kB): flat in horizon and update count?
+rss_MB = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 json.dump({"rc": rc, "cpu": cpu_all, "wall": wall, "import": t_import, "counts": counts,
+           "rss_MB": rss_MB,
            "parts": {k: [cpu[k], calls[k], walls[k]] for k in cpu}}, open(OUT, "w"))
 """
 
@@ -210,6 +215,8 @@ def _report(tree: Path, runs: list[tuple[dict, dict]]) -> None:
     print(f"{'main()':<44} {fmt([d['cpu'] for d, _ in runs])}   "
           f"wall {fmt([d['wall'] for d, _ in runs]).strip()} s")
     print(f"{'importing hipdyn.cli':<44} {fmt([d['import'] for d, _ in runs])}")
+    if all("rss_MB" in d for d, _ in runs):
+        print(f"{'peak memory (max RSS), MB':<44} {fmt([d['rss_MB'] for d, _ in runs])}")
     first = runs[0][0]
     for key in sorted(first["parts"], key=lambda k: -first["parts"][k][0]):
         cpu = [d["parts"].get(key, [0.0, 0, 0.0])[0] for d, _ in runs]
