@@ -130,6 +130,22 @@ def test_the_observer_times_the_force_above_the_overload_level(iso_gait):
     above = np.count_nonzero(force > 2000.0) * sim.case.integrator.output_interval_s
     assert above > 0.1
     assert res.stats["overload_time_s"] == pytest.approx(above, rel=0, abs=2e-3)
+    # to within a step: on a 0.1-ms output grid, its crossings interpolated, at three levels
+    # (5-31 µs apart; counting a step whose start was above the level as well added 120 µs)
+    fine = Simulation(Case().replace(**FRICTIONLESS, integrator={"output_interval_s": 1e-4}),
+                      iso_gait)
+    fine.run_cycle()
+    for level in (2000.0, 2500.0, 2900.0):
+        fine.params["overload_force_N"] = level
+        res = fine.run_cycle()
+        frame = timeseries_frame(res.rows)
+        t, f = frame["time_s"].to_numpy(), frame["contact_force_N"].to_numpy() - level
+        lo, hi, dt = f[:-1], f[1:], np.diff(t)
+        both = (lo > 0) & (hi > 0)
+        up, down = (hi > 0) & (lo <= 0), (lo > 0) & (hi <= 0)
+        above = (dt[both].sum() + (dt * hi / (hi - lo))[up].sum()
+                 + (dt * lo / (lo - hi))[down].sum())
+        assert res.stats["overload_time_s"] == pytest.approx(above, rel=0, abs=8e-5), level
 
 
 def test_frictionless_contact_direction_follows_the_load(iso_gait):

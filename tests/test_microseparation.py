@@ -400,6 +400,88 @@ def test_force_is_continuous_from_the_sphere_to_the_edge(iso_gait):
     assert middle == pytest.approx(0.5 * (hertz + law.force(delta)), rel=1e-3, abs=0)
 
 
+@pytest.mark.parametrize("with_table", [False, True])
+def test_the_edge_angle_law_meets_the_blend_at_the_cone(iso_gait, with_table):
+    """With microseparation the edge reads its law at the contact's edge angle, the blend
+    band inside the cone the law at the tangent point on the geometric approach: the force
+    is continuous across the cone without and with a worn-gap table (whose approach, here
+    1 µm more than the geometric one, the blend's edge part must not read).  Read in the
+    blend band, the riding law gave 343 -> 857 N at the cone, the table's approach
+    647 -> 352 N."""
+    from test_worn_table import _hertz_table
+
+    from hipdyn.contact.laws import HertzContact
+    from hipdyn.dynamics import head_rhs
+    from hipdyn.layout import N_COLUMNS
+    from hipdyn.wear.calibrated import worn_table
+
+    case = Case().replace(friction={"law": "none"}, microseparation={"displacement_m": 5e-4})
+    rim = CupRim.of(case.geometry)
+    a = rim.axis
+    w = np.cross(a, [1.0, 0.0, 0.0])
+    w /= np.linalg.norm(w)
+    c = case.geometry.radial_clearance_m
+    theta_b = rim.half_angle_rad
+    u_b = math.cos(theta_b) * a + math.sin(theta_b) * w
+    table = None
+    if with_table:
+        k = HertzContact.from_case(case).stiffness
+        table = worn_table(_hertz_table([u_b, u_b], k, c - 1e-6))
+    sim = Simulation(case, iso_gait, table=table, compile_now=False)
+    sim.memory["in_contact"] = True
+    sim.memory["impact_velocity_m_per_s"] = 1.0
+    ctx = sim.context(np.zeros((1, N_COLUMNS)))
+
+    def force(theta, delta):
+        e = (c + delta) * (math.cos(theta) * a + math.sin(theta) * w)
+        head_rhs(0.3, np.concatenate([e, np.zeros(3)]), ctx, np.zeros(6))
+        st = sim.scratch.state[0]
+        return float(st["normal_force_N"]), int(st["rim_status"])
+
+    for delta in (0.5e-6, 2e-6, 5e-6):
+        inside, s_in = force(theta_b - 1e-7, delta)
+        outside, s_out = force(theta_b + 1e-7, delta)
+        assert (s_in, s_out) == (0, ON_EDGE)
+        assert inside > 0.0
+        assert inside == pytest.approx(outside, rel=1e-3, abs=0), delta
+
+
+def test_the_blend_bands_damping_reads_the_blended_laws_own_stiffness(iso_gait):
+    """Inside the blend band the viscous damping's linearised stiffness is dF/dδ of the
+    blended law, ``((1 − b) 1.5 F_s + b m F_r)/δ`` (at a fixed blend: the band is a cone, a
+    radial motion stays in it), not 1.5 F/δ, which misses the rim law's exponent
+    (1.58 at the tangent point of the edge-angle law)."""
+    from hipdyn.dynamics import head_rhs
+    from hipdyn.layout import N_COLUMNS
+    from hipdyn.simulate import rim_blend_width_rad
+
+    case = Case().replace(friction={"law": "none"}, microseparation={"displacement_m": 5e-4})
+    sim = Simulation(case, iso_gait, compile_now=False)
+    sim.memory["in_contact"] = True
+    sim.memory["impact_velocity_m_per_s"] = 1.0
+    ctx = sim.context(np.zeros((1, N_COLUMNS)))
+    rim = CupRim.of(case.geometry)
+    a = rim.axis
+    w = np.cross(a, [1.0, 0.0, 0.0])
+    w /= np.linalg.norm(w)
+    theta = rim.half_angle_rad - 0.5 * rim_blend_width_rad(case)
+    u = math.cos(theta) * a + math.sin(theta) * w
+    c = case.geometry.radial_clearance_m
+
+    def fn(delta, rate=0.0):
+        head_rhs(0.3, np.concatenate([(c + delta) * u, rate * u]), ctx, np.zeros(6))
+        return float(sim.scratch.state[0]["normal_force_N"])
+
+    delta, h, rate = 2e-6, 1e-10, 1e-3
+    f0 = fn(delta)
+    slope = (fn(delta + h) - fn(delta - h)) / (2 * h)
+    zn, chi = sim.params[0]["normal_damping_scale_sqrt_kg"], sim.params[0]["damping_chi"]
+    assert zn > 0.0
+    k_lin = ((fn(delta, rate) - f0 * (1.0 + chi * rate)) / (zn * rate)) ** 2
+    assert k_lin == pytest.approx(slope, rel=2e-4, abs=0)
+    assert abs(slope / (1.5 * f0 / delta) - 1.0) > 5e-3     # the case tells the two apart
+
+
 @pytest.mark.slow
 def test_foundation_nodes_carry_the_edge_rise():
     """The elastic foundation's cup node clearances hold the edge's rise above the sphere."""

@@ -242,6 +242,29 @@ def test_history_json_serialises_new_rows_only_and_equals_the_plain_dump():
     assert st.history_text[0][1] is cached and len(st.history_text) == 2
 
 
+def test_the_peak_force_guard_takes_the_longest_overload_of_the_cycles():
+    """Of several measured cycles the guard judges the largest peak and the longest time
+    above 1.2x the load: one cycle 2 ms over (a blow-up) is not hidden by another's
+    short impact, in either order; all short is an impact."""
+    from hipdyn.gait import iso14242_1
+    from hipdyn.wear.guards import OVERLOAD_TIME_LIMIT_S, peak_force_excess
+
+    gait = iso14242_1()
+    load = gait.peak_force_N()
+
+    def cycle(peak, over):
+        return CycleResult(rows=np.zeros((1, 1)), counters={}, wall_time_s=0.0,
+                           stats={"peak_contact_force_N": peak, "overload_time_s": over})
+
+    short, long_ = cycle(5.0 * load, 4e-5), cycle(1.5 * load, 2e-3)
+    for pair in ([short, long_], [long_, short]):
+        peak, peak_load, over = peak_force_excess(pair, gait)
+        assert (peak, peak_load, over) == (5.0 * load, load, 2e-3)
+        assert over >= OVERLOAD_TIME_LIMIT_S
+    assert peak_force_excess([short, cycle(1.3 * load, 1e-4)], gait)[2] == 1e-4
+    assert peak_force_excess([cycle(1.1 * load, 0.0)], gait) is None
+
+
 def test_broken_dynamics_names_each_guard():
     from hipdyn.gait import iso14242_1
     from hipdyn.layout import TIMESERIES_COLUMNS

@@ -16,6 +16,7 @@ from quasistatic_oracle import quasistatic_running_in
 from hipdyn.contact.gap import tangent_basis
 from hipdyn.contact.kernel import effective_clearance
 from hipdyn.contact.laws import HertzContact
+from hipdyn.contact.rim import CupRim
 from hipdyn.contact.table_law import pendulum_curvature, table_contact
 from hipdyn.dynamics import head_rhs
 from hipdyn.layout import N_COLUMNS, TIMESERIES_COLUMNS
@@ -732,13 +733,54 @@ def test_beyond_its_map_a_row_passes_to_the_base_law():
     for deg in (np.degrees(np.arctan(half)), np.degrees(np.arctan(2 * half))):
         lo, hi = at(deg - 1e-6)[1], at(deg + 1e-6)[1]
         assert np.linalg.norm(hi - lo) < 1e-5 * np.linalg.norm(lo), deg
-    for deg in (22.0, 27.0, 32.0):
-        e, f = at(deg)
+    t2 = tangent_basis(n0)[1]
+    for deg, axis in ((22.0, None), (27.0, None), (32.0, None), (-27.0, None), (27.0, t2),
+                      (-22.0, t2)):
+        if axis is None:
+            e, f = at(deg)
+        else:
+            a = np.radians(deg)
+            e = (reach + 3e-6) * (np.cos(a) * n0 + np.sin(a) * axis)
+            f = tb.force(0.0, e, k, base_reach)
         h = 1e-10
         grad = np.array([(tb.potential(0.0, e + h * u, k, base_reach)
                           - tb.potential(0.0, e - h * u, k, base_reach)) / (2 * h)
                          for u in np.eye(3)])
         assert np.linalg.norm(f + grad) < 2e-4 * np.linalg.norm(f), deg
+
+
+def test_in_the_fade_band_the_kernel_carries_the_blend_where_only_one_part_touches(iso_gait):
+    """Between A and 2A off its rows, a head that the base law touches but the rows' reach
+    (8 µm further out) does not: the blend's approach counted only where positive, so the
+    compiled RHS gives the table's blended force, on both sides of the map and along
+    both of its axes (a negative blend of the two approaches gated the force off: 0 N
+    from 20° to 29°, then 2 kN at 30°), and continuously across the band."""
+    case = Case().replace(friction={"law": "none"})
+    k = HertzContact.from_case(case).stiffness
+    c = case.geometry.radial_clearance_m
+    # about the cup's pole, so that 36° off it the head stays clear of the rim's blend band
+    n0 = CupRim.of(case.geometry).axis
+    tb = _hertz_table([n0, n0], k, c + 8e-6)
+    half = float(tb.half_range)
+    sim = Simulation(case, iso_gait, table=worn_table(tb), compile_now=False)
+    sim.memory["in_contact"] = True
+    sim.memory["impact_velocity_m_per_s"] = 1.0
+    t1, t2 = tangent_basis(n0)
+    lo, hi = np.degrees(np.arctan(half)), np.degrees(np.arctan(2 * half))
+    for axis in (t1, -t1, t2, -t2):
+        forces = []
+        for deg in np.linspace(lo + 0.05, hi + 0.5, 23):
+            a = np.radians(deg)
+            e = (c + 3e-6) * (np.cos(a) * n0 + np.sin(a) * axis)
+            expected = tb.force(0.3, e, k, c)
+            got = _rhs_force(sim, 0.3, e)
+            assert np.linalg.norm(expected) > 0.0
+            np.testing.assert_allclose(got, expected, rtol=1e-9,
+                                       atol=1e-9 * np.linalg.norm(expected))
+            forces.append(np.linalg.norm(got))
+        # no jump between neighbours 0.1° apart that the base law's own change would not make
+        steps = np.abs(np.diff(forces)) / max(forces)
+        assert steps.max() < 0.2, (axis, steps.max())
 
 
 def test_the_blend_of_a_touching_and_a_free_row_damps_with_its_own_stiffness(iso_gait):

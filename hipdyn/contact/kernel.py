@@ -291,7 +291,13 @@ def contact(t, y, params, depths, memory, scratch, foundation, table):
     elif table is None and (hertz or blend > 0.0):
         f_elastic = stiffness * delta * math.sqrt(delta)
         if blend > 0.0:
-            f_elastic = (1.0 - blend) * f_elastic + blend * k_rim * delta ** m_rim
+            f_r = k_rim * delta ** m_rim
+            # the blend's own exponent, d ln F / d ln δ at a fixed blend: 1.5 F/δ was a few
+            # per cent off the rim law's share (m ≈ 1.58; found by review)
+            total = (1.0 - blend) * f_elastic + blend * f_r
+            if total > 0.0:
+                exponent = (1.5 * (1.0 - blend) * f_elastic + m_rim * blend * f_r) / total
+            f_elastic = total
     if hertz and blend == 0.0:
         fn = normal_force(stiffness, chi, delta, delta_dot, v_imp)
     else:

@@ -153,6 +153,10 @@ def row_force(row, levels, cells, ex, ey, ez, norm, base_k, base_reach):
     """∇U [N] (the elastic force on the head is its negative), δ [m] and the linearised
     stiffness 1.5 F/δ [N/m] of one table row.
 
+    δ is the approach of what touches: in the fade band the blend of the row's and the
+    base law's approaches, each counted where positive (so that δ > 0 wherever the force
+    is), the plain blend where neither touches (a separation, negative).
+
     Inside its map the row's potential is the table's, ``U_j = λ Ψ_j(δ/λ)``.  Beyond it
     (a head far off the calibration cycle's path: the relocation of a re-run with
     microseparation) the map has no data, and the row passes to the base law, Hertz
@@ -215,10 +219,20 @@ def row_force(row, levels, cells, ex, ey, ez, norm, base_k, base_reach):
     # U = χ U_j + (1 − χ) U_b: ∇U = χ ∇U_j + (1 − χ) ∇U_b + (U_j − U_b) ∇χ
     w = (1.0 - chi) * fb / norm
     ca, cb = (ut - ub) * dsa * sb_, (ut - ub) * sa_ * dsb
+    # the approach of the parts that touch: a row whose reach lies beyond the head while
+    # the base law's touches (or the reverse) has a negative blend χ d + (1 − χ) δ_b
+    # under a positive force, and the kernel, which gates the contact on δ > 0, dropped
+    # kilonewtons there (found by review: 0 N from 20° to 29° off, 2 kN at 30°)
+    if base_k <= 0.0:
+        approach = d
+    elif d > 0.0 or db > 0.0:
+        approach = chi * max(d, 0.0) + (1.0 - chi) * max(db, 0.0)
+    else:
+        approach = chi * d + (1.0 - chi) * db
     return (chi * gx + w * ex + ca * gax + cb * gbx,
             chi * gy + w * ey + ca * gay + cb * gby,
             chi * gz + w * ez + ca * gaz + cb * gbz,
-            chi * d + (1.0 - chi) * db if base_k > 0.0 else d, chi * kt + (1.0 - chi) * kb)
+            approach, chi * kt + (1.0 - chi) * kb)
 
 
 @numba.njit(cache=True)
