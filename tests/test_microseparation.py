@@ -361,6 +361,14 @@ def _elastic_force(sim, e):
     return float(s.state[0]["normal_force_N"]), int(s.state[0]["rim_status"])
 
 
+def _meridian(case):
+    """The case's rim, its axis a and a unit w ⟂ a: the meridional plane (a, w) of a cut
+    through the edge."""
+    rim = CupRim.of(case.geometry)
+    w = np.cross(rim.axis, [1.0, 0.0, 0.0])
+    return rim, rim.axis, w / np.linalg.norm(w)
+
+
 def test_force_is_continuous_from_the_sphere_to_the_edge(iso_gait):
     """Across the bearing cone the sphere's law has passed to the edge's: no jump in F.
 
@@ -374,10 +382,7 @@ def test_force_is_continuous_from_the_sphere_to_the_edge(iso_gait):
 
     case = Case().replace(friction={"law": "none"})
     sim = Simulation(case, iso_gait, compile_now=False)
-    rim = CupRim.of(case.geometry)
-    a = rim.axis
-    w = np.cross(a, [1.0, 0.0, 0.0])
-    w /= np.linalg.norm(w)
+    rim, a, w = _meridian(case)
     delta = 2e-6
     radius = case.geometry.radial_clearance_m + delta
 
@@ -416,10 +421,7 @@ def test_the_edge_angle_law_meets_the_blend_at_the_cone(iso_gait, with_table):
     from hipdyn.wear.calibrated import worn_table
 
     case = Case().replace(friction={"law": "none"}, microseparation={"displacement_m": 5e-4})
-    rim = CupRim.of(case.geometry)
-    a = rim.axis
-    w = np.cross(a, [1.0, 0.0, 0.0])
-    w /= np.linalg.norm(w)
+    rim, a, w = _meridian(case)
     c = case.geometry.radial_clearance_m
     theta_b = rim.half_angle_rad
     u_b = math.cos(theta_b) * a + math.sin(theta_b) * w
@@ -460,10 +462,7 @@ def test_the_blend_bands_damping_reads_the_blended_laws_own_stiffness(iso_gait):
     sim.memory["in_contact"] = True
     sim.memory["impact_velocity_m_per_s"] = 1.0
     ctx = sim.context(np.zeros((1, N_COLUMNS)))
-    rim = CupRim.of(case.geometry)
-    a = rim.axis
-    w = np.cross(a, [1.0, 0.0, 0.0])
-    w /= np.linalg.norm(w)
+    rim, a, w = _meridian(case)
     theta = rim.half_angle_rad - 0.5 * rim_blend_width_rad(case)
     u = math.cos(theta) * a + math.sin(theta) * w
     c = case.geometry.radial_clearance_m

@@ -101,9 +101,11 @@ def rim_law_at(p, gamma):
     if n <= 0:
         return p.rim_stiffness_N_per_m_pow, p.rim_exponent
     lg, lk, ex = p.rim_law_log_gamma, p.rim_law_log_stiffness, p.rim_law_exponents
-    if gamma <= 0.0 or math.log(gamma) <= lg[0]:
+    if gamma <= 0.0:
         return math.exp(lk[0]), ex[0]
     x = math.log(gamma)
+    if x <= lg[0]:
+        return math.exp(lk[0]), ex[0]
     if x >= lg[n - 1]:
         return math.exp(lk[n - 1]), ex[n - 1]
     i = 0

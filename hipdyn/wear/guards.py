@@ -60,9 +60,11 @@ def _duration(seconds: float) -> str:
     return "a cycle (not timed)" if not math.isfinite(seconds) else f"{seconds * 1e3:.2f} ms"
 
 
-def _impact(excess) -> bool:
-    """Whether a force excess is a short impact (:data:`OVERLOAD_TIME_LIMIT_S`)."""
-    return excess[2] < OVERLOAD_TIME_LIMIT_S
+def overload(measured: list, gait: GaitCycle) -> tuple[float, float, float] | None:
+    """:func:`peak_force_excess` unless it is a short impact (above the level for less than
+    :data:`OVERLOAD_TIME_LIMIT_S` in every cycle): what both guards act on."""
+    excess = peak_force_excess(measured, gait)
+    return excess if excess and excess[2] >= OVERLOAD_TIME_LIMIT_S else None
 
 
 def guard_warnings(measured: list, gait: GaitCycle, head_radius_m: float,
@@ -88,8 +90,8 @@ def guard_warnings(measured: list, gait: GaitCycle, head_radius_m: float,
                        f"(more than {SLIDING_TOLERANCE:.0%} apart): the head centre vibrates "
                        "or the contact point jumps; wear from this cycle is suspect"))
             break
-    excess = peak_force_excess(measured, gait)
-    if excess and not _impact(excess):
+    excess = overload(measured, gait)
+    if excess:
         peak, peak_load, _ = excess
         out.append(("peak force", f"update {update}: peak contact force {peak:.0f} N exceeds "
                    f"{PEAK_FORCE_FACTOR}× the peak load {peak_load:.0f} N for more than "
@@ -157,8 +159,8 @@ def broken_dynamics(measured: list, gait: GaitCycle, previous_rhs: int | None) -
     from hipdyn.layout import TIMESERIES_COLUMNS
 
     col = {name: i for i, name in enumerate(TIMESERIES_COLUMNS)}
-    excess = peak_force_excess(measured, gait)
-    if excess and not _impact(excess):
+    excess = overload(measured, gait)
+    if excess:
         return (f"peak contact force {excess[0]:.0f} N, more than {PEAK_FORCE_FACTOR}× the "
                 f"peak load {excess[1]:.0f} N for {_duration(excess[2])}")
     peak_load = gait.peak_force_N()
