@@ -161,6 +161,9 @@ class GaitInput:
     grf: str = ""
     grf_column: str = ""
     stride: int = 0
+    #: the patient's body mass [kg], as ``--body-mass`` (which wins): the mass %BW forces and
+    #: the generic load need, and the one %BW figures are reported for; 0: not given
+    body_mass_kg: float = 0.0
 
 
 @dataclass(frozen=True)

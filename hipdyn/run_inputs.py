@@ -9,7 +9,7 @@ import numpy as np
 from hipdyn.errors import CaseError, GaitError, ResultsError
 from hipdyn.gait.cycle import GaitCycle
 from hipdyn.gait.generic import generic_load_warning
-from hipdyn.gait.seam import cycle_shape_warnings
+from hipdyn.gait.seam import cycle_shape_warnings, period_problem
 from hipdyn.params import Case, case_from_dict
 from hipdyn.results import (
     CASE_FILE,
@@ -21,8 +21,6 @@ from hipdyn.results import (
 )
 from hipdyn.wear.schedule import fixed_updates
 
-#: gait cycle durations accepted by a run [s]: walking is ~1 s, simulators run 0.5–2 s
-PERIOD_RANGE_S = (0.1, 60.0)
 #: time-series rows a run may hold in memory (first and last update's measured cycles)
 MAX_TIMESERIES_ROWS = 2_000_000
 #: gait cycles one run may simulate in all (updates × (warm-up + measured cycles))
@@ -99,15 +97,13 @@ def check_run_inputs(case: Case, gait: GaitCycle) -> None:
     Raises
     ------
     GaitError
-        Gait period outside :data:`PERIOD_RANGE_S`.
+        Gait period outside :data:`hipdyn.gait.seam.PERIOD_RANGE_S`.
     CaseError
         Too many time-series rows or cycles in all.
     """
-    lo, hi = PERIOD_RANGE_S
-    if not lo <= gait.period_s <= hi:
-        raise GaitError(f"gait '{gait.name}': a cycle of {gait.period_s:g} s; gait cycles last "
-                        f"{lo:g}–{hi:g} s (walking ~1 s): check the unit of the time column "
-                        "(ms read as s?) or the period given")
+    problem = period_problem(gait.name, gait.period_s)
+    if problem is not None:
+        raise GaitError(problem)
     per_cycle = gait.period_s / case.integrator.output_interval_s
     rows = per_cycle * case.run.cycles * 2
     if rows > MAX_TIMESERIES_ROWS:

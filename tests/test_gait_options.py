@@ -123,6 +123,27 @@ def test_gait_show_bad_plot_target(tmp_path, plot, message):
         gait_show(_args("--plot", str(tmp_path / plot), show=True))
 
 
+def test_gait_show_warns_of_a_period_run_refuses(tmp_path, capsys):
+    """A cycle of 0.05 s (milliseconds read as seconds) is shown with the refusal 'hipdyn
+    run' gives it, in the same words; a 1-s cycle gets no such line."""
+    from hipdyn.gait.csv_writer import write_hipdyn_csv
+    from hipdyn.run_inputs import check_run_inputs
+
+    iso = BUILTIN["iso14242-1"](1.0)
+    short = tmp_path / "short.csv"
+    write_hipdyn_csv(BUILTIN["iso14242-1"](0.05), short)
+    assert gait_show(_args("--gait", str(short), show=True)) == 0
+    shown = [line for line in capsys.readouterr().out.splitlines() if "refuses" in line]
+    assert len(shown) == 1 and shown[0].startswith("warning") and "0.05 s" in shown[0]
+    with pytest.raises(GaitError) as refused:
+        check_run_inputs(case_from_dict({}), load_gait(str(short)))
+    assert str(refused.value) in shown[0]
+    ok = tmp_path / "ok.csv"
+    write_hipdyn_csv(iso, ok)
+    assert gait_show(_args("--gait", str(ok), show=True)) == 0
+    assert "refuses" not in capsys.readouterr().out
+
+
 def test_gait_show_bad_file_raises(tmp_path):
     with pytest.raises(GaitError, match=r"missing\.csv: no such gait CSV"):
         gait_show(_args("--gait", str(tmp_path / "missing.csv"), show=True))
@@ -162,3 +183,35 @@ def test_case_builtin_runs_at_its_period_and_cli_body_mass():
     assert gait.period_s == pytest.approx(1.2, rel=1e-12, abs=0)
     assert gait.body_mass_kg == pytest.approx(80.0, rel=1e-12, abs=0)
     assert gait.peak_force_bw() == pytest.approx(3000 / (80 * 9.80665) * 100, rel=1e-6, abs=0)
+
+
+def test_case_body_mass_scales_the_generic_load_and_the_command_line_wins(tmp_path):
+    """``[gait] body_mass_kg`` gives a case file's generic load its mass (it could only come
+    from --body-mass); --body-mass wins over it; the run's case records the mass it used;
+    an implausible value is refused by its key, and 0 means not given."""
+    from hipdyn.gait.generic import PEAK_BODY_WEIGHTS
+    from hipdyn.params import load_case
+
+    path = tmp_path / "case.toml"
+
+    def case_with(mass: str):
+        path.write_text(f'[gait]\nangles = "{KIN}"\nforces = "generic"\n'
+                        f'window = "0.618:1.853"\n{mass}\n')
+        return load_case(path)
+
+    case = case_with("body_mass_kg = 80")
+    gait, recorded = gait_for_run(argparse.Namespace(case=str(path), body_mass=None), case)
+    assert gait.body_mass_kg == pytest.approx(80.0, rel=1e-12, abs=0)
+    assert gait.peak_force_bw() == pytest.approx(100 * PEAK_BODY_WEIGHTS, rel=1e-3, abs=0)
+    assert recorded.gait.body_mass_kg == pytest.approx(80.0, rel=1e-12, abs=0)
+    light, _ = gait_for_run(argparse.Namespace(case=str(path), body_mass=60.0), case)
+    assert light.body_mass_kg == pytest.approx(60.0, rel=1e-12, abs=0)
+    assert light.peak_force_N() == pytest.approx(0.75 * gait.peak_force_N(), rel=1e-9, abs=0)
+    with pytest.raises(GaitError, match="body_mass_kg = -5"):
+        gait_for_run(argparse.Namespace(case=str(path), body_mass=None),
+                     case_with("body_mass_kg = -5"))
+    with pytest.raises(GaitError, match=r"body_mass_kg = 72\.6"):
+        gait_for_run(argparse.Namespace(case=str(path), body_mass=None), case_with(""))
+    iso, recorded = gait_for_run(argparse.Namespace(case=None, body_mass=None),
+                                 case_from_dict({"gait": {"body_mass_kg": 0}}))
+    assert iso.body_mass_kg is None and recorded.gait.body_mass_kg == 0.0

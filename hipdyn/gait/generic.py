@@ -66,7 +66,8 @@ def generic_body_weight_N(body_mass_kg: float | None) -> float:
     if body_mass_kg is None:
         raise GaitError(f"--forces {GENERIC_FORCES}: the generic load is "
                         f"{PEAK_BODY_WEIGHTS:g} × body weight at its peak; give the patient's "
-                        "mass with --body-mass KG (e.g. --body-mass 72.6)")
+                        "mass with --body-mass KG (e.g. --body-mass 72.6; in a case file "
+                        "[gait] body_mass_kg = 72.6)")
     return body_weight_N(body_mass_kg, f"--forces {GENERIC_FORCES}")
 
 

@@ -427,8 +427,9 @@ def gait_for_run(args: argparse.Namespace, case) -> tuple[GaitCycle, object]:
         With ``gait.period_s`` set to the gait's period.
     """
     options = ("gait", "angles", "forces", "side", "window", "grf", "grf_column", "stride")
+    mass = run_body_mass(args, case)
     if any(getattr(args, k, None) is not None for k in options):
-        gait = gait_from_args(args)
+        gait = gait_from_args(argparse.Namespace(**{**vars(args), "body_mass": mass}))
         # record the command-line gait in the case (case.toml of the results)
         given = {k: getattr(args, k, None) for k in CASE_OPENSIM_KEYS}
         for k in ("angles", "forces", "grf"):
@@ -437,11 +438,38 @@ def gait_for_run(args: argparse.Namespace, case) -> tuple[GaitCycle, object]:
         record = {k: (v if v is not None else ("" if k != "stride" else 0))
                   for k, v in given.items()}
         return gait, case.replace(gait={"name": args.gait or "", "file": "",
-                                        "period_s": gait.period_s, **record})
+                                        "period_s": gait.period_s, **record,
+                                        "body_mass_kg": gait.body_mass_kg or 0.0})
     case_file = getattr(args, "case", None)
     root = Path(case_file).resolve().parent if case_file else None
-    gait = gait_for_case(case, root, getattr(args, "body_mass", None), where=case_file)
-    return gait, case.replace(gait={"period_s": gait.period_s})
+    gait = gait_for_case(case, root, mass, where=case_file)
+    return gait, case.replace(gait={"period_s": gait.period_s,
+                                    "body_mass_kg": gait.body_mass_kg or 0.0})
+
+
+def run_body_mass(args: argparse.Namespace, case) -> float | None:
+    """The patient's mass of a run [kg]: ``--body-mass``, else the case's
+    (:func:`case_body_mass`)."""
+    cli = getattr(args, "body_mass", None)
+    return cli if cli is not None else case_body_mass(case.gait, getattr(args, "case", None))
+
+
+def case_body_mass(gait_section, where: str | None = None) -> float | None:
+    """``gait.body_mass_kg`` of a case's ``[gait]`` [kg]; None when not given (0).
+
+    Raises
+    ------
+    GaitError
+        A value that is not a plausible mass, named by its key (and ``where``, the case file).
+    """
+    value = float(getattr(gait_section, "body_mass_kg", 0.0))
+    if value == 0.0:
+        return None
+    if not (math.isfinite(value) and 0.0 < value < 1000.0):
+        raise GaitError(f"{str(where) + ' [gait]: ' if where else ''}gait.body_mass_kg = "
+                        f"{value:g}: expected the patient's mass in kg, e.g. 72.6 (0: not "
+                        "given)")
+    return value
 
 
 def gait_for_case(case, root: str | os.PathLike | None = None,
@@ -451,9 +479,12 @@ def gait_for_case(case, root: str | os.PathLike | None = None,
     A built-in cycle runs at ``gait.period_s``; a CSV or OpenSim input at its own
     period.  Relative paths are relative to ``root``.  ``where`` (the case file)
     prefixes errors about the section's keys, which name the command-line
-    option of the same meaning (``gait.window`` ↔ ``--window``).
+    option of the same meaning (``gait.window`` ↔ ``--window``).  ``body_mass_kg``
+    (``--body-mass``) wins over the section's ``body_mass_kg``.
     """
     g = case.gait
+    if body_mass_kg is None:
+        body_mass_kg = case_body_mass(g, where)
     try:
         opts = case_gait_options(g, root, body_mass_kg)
         if opts.gait is not None:

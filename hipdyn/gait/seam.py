@@ -241,3 +241,20 @@ def cycle_shape_warnings(name: str, angles_rad: np.ndarray, force_N: np.ndarray)
                            "simulated cycle; give one stride (or --stride N of a trial)")
                 break
     return out
+
+
+#: the gait periods hipdyn runs [s]: slow walking and stair climbing take ~1.0–1.6 s, a
+#: deep squat 2–6 s; a cycle outside this is a unit slip (milliseconds read as seconds,
+#: or a period header off by a factor)
+PERIOD_RANGE_S = (0.1, 60.0)
+
+
+def period_problem(name: str, period_s: float) -> str | None:
+    """Why a cycle of ``period_s`` seconds is not a gait cycle hipdyn runs, or None."""
+    lo, hi = PERIOD_RANGE_S
+    if lo <= period_s <= hi:
+        return None
+    return (f"gait '{name}': a cycle of {period_s:g} s; gait cycles last {lo:g}–{hi:g} s "
+            "(walking ~1 s): check the unit of the time column (ms read as s?) or the period "
+            "given")
+

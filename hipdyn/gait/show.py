@@ -50,10 +50,13 @@ def gait_show(args: argparse.Namespace) -> int:
         _check_plot_target(plot)
     prepared = prepare_gait(args, allow_angles_only=True)
     print("\n".join(describe(prepared.cycle, prepared.has_force, prepared)))
-    from hipdyn.gait.seam import cycle_shape_warnings
+    from hipdyn.gait.seam import cycle_shape_warnings, period_problem
 
-    for line in cycle_shape_warnings(prepared.cycle.name, prepared.cycle.angles_rad,
-                                     prepared.cycle.force_N):
+    cycle = prepared.cycle
+    problem = period_problem(cycle.name, cycle.period_s)
+    if problem is not None:     # shown, so the user sees what is wrong, but not runnable
+        print(f"warning        {problem}; 'hipdyn run' refuses this cycle")
+    for line in cycle_shape_warnings(cycle.name, cycle.angles_rad, cycle.force_N):
         print(f"warning        {line}")
     # the neck against the default cup's rim over this motion (founding-case cup)
     from hipdyn.impingement import impingement_lines
