@@ -31,6 +31,7 @@ from hipdyn.gait import iso14242_1
 from hipdyn.params import Case
 from hipdyn.simulate import Simulation
 from hipdyn.wear.calibrated import build_table
+from hipdyn.wear.solve_chains import solver_copy
 from hipdyn.wear.solved import CycleKinematics, SolvedWear
 from hipdyn.wear.surface import surfaces_for
 
@@ -86,6 +87,10 @@ def main() -> int:
     ap.add_argument("--kin", default="/tmp/hipdyn_bench_kin.npz", help="kinematics cache")
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--check", action="store_true", help="compare with cold tight solves")
+    ap.add_argument("--spacing", type=int, nargs="*", default=None, metavar="N",
+                    help="only compare one cycle's depth increments solved every N rows "
+                         "(solve groups of N rows, each reading its middle row's field) "
+                         "with a solve at every row")
     opts = ap.parse_args()
     case = Case()
     gait = iso14242_1()
@@ -103,6 +108,8 @@ def main() -> int:
     # the check reported that step, ~9 % L1, as the tolerance's error)
     solver = fresh()
     solver.cycle(copy.deepcopy(kin))        # the grid grows to the contact, kernels load
+    if opts.spacing:
+        return compare_spacings(solver, kin, opts.spacing, (cup, head))
     for _ in range(opts.repeat):
         solver._warm = solver._reach = None
         rows = copy.deepcopy(kin)           # copied outside the timed call
@@ -129,6 +136,29 @@ def main() -> int:
         tr = build_table(ref, kin, rows=25)
         diff = np.abs(tr.log_approach - table.log_approach).max()
         print(f"  table: largest |Δ log δ| {diff:.2e}")
+    return 0
+
+
+def compare_spacings(grown: SolvedWear, kin, spacings: list[int], surfaces) -> int:
+    """One cycle's depth increments solved every N rows against a solve at every row
+    (each on its own copy of the kinematics and on the grid ``grown`` grew to)."""
+    def cycle(every: int):
+        solver = solver_copy(grown)
+        solver.solve_every = every
+        return timed(lambda: solver.cycle(copy.deepcopy(kin)))
+
+    ref, cpu, _, _ = cycle(1)
+    print(f"every row: {ref.stats['solves']} solves, {cpu:.2f} s CPU")
+    for every in spacings:
+        cw, cpu, _, _ = cycle(every)
+        text = []
+        for surf in surfaces:
+            a, b = getattr(cw, f"{surf.name}_dh_m"), getattr(ref, f"{surf.name}_dh_m")
+            volume = (a @ surf.areas_m2) / (b @ surf.areas_m2) - 1
+            text.append(f"{surf.name}: largest depth {a.max() / b.max() - 1:+.2%}, "
+                        f"L1 {np.abs(a - b).sum() / np.abs(b).sum():.2%}, volume {volume:+.2%}")
+        print(f"every {every} rows: {cw.stats['solves']} solves, {cpu:.2f} s CPU; "
+              + "; ".join(text))
     return 0
 
 

@@ -224,8 +224,10 @@ class Wear:
     dynamics_rate_tolerance: float = 0.005
     #: cells per side of the contact grid the pressure is solved on
     contact_grid_cells: int = 48
-    #: solve the pressure at every n-th loaded output row
-    solve_every_rows: int = 8
+    #: solve the pressure once per group of n consecutive loaded output rows (off the rim),
+    #: at the group's middle row; the group's rows read that field scaled to their own force
+    #: (hipdyn.wear.solved.solve_groups; docs/worn_contact.md, section 2)
+    solve_every_rows: int = 12
     #: "material" (relative surface velocity, the wear) or "contact-point" (the travel of
     #: the geometric contact point; reported beside, hipdyn.tribology)
     sliding_definition: str = "material"

@@ -1,9 +1,10 @@
 """The worn-gap solves of a measured cycle, in chains that run side by side on threads.
 
-A cycle's solves (every ``solve_every``-th loaded row off the rim) depend on each other
-only through the warm start: each starts from the previous solve's pressure and head
-centre, and the grid a solve grew to carries on.  The solved field does not depend on
-where the iteration started, to the solver's tolerance.  So the solve rows are cut into
+A cycle's solves (the middle rows of its solve groups,
+:func:`hipdyn.wear.solved.solve_groups`) depend on each other only through the warm start:
+each starts from the previous solve's pressure and head centre, and the grid a solve grew
+to carries on.  The solved field does not depend on where the iteration started, to the
+solver's tolerance.  So the solve rows are cut into
 :data:`CYCLE_CHAINS` runs of consecutive rows: each run is one warm-started chain on
 its own copy of the solver, its first solve cold, and the chains run on
 :func:`hipdyn.threads.solve_threads` threads (the solves' compiled kernels release
@@ -28,7 +29,7 @@ from hipdyn.threads import solve_threads
 
 #: how many chains a cycle's solve rows are cut into.  A chain's first solve is cold
 #: (about twice a warm one's iterations): two chains cost one such solve more per
-#: cycle (of ~125 on the default run), and halve the solves' wall time on two cores
+#: cycle (of ~84 on the default run), and halve the solves' wall time on two cores
 CYCLE_CHAINS = 2
 
 

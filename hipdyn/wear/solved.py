@@ -79,12 +79,54 @@ GRID_GROWTH = 1.3
 #: last band solve's: the relocation impact raises the rim force five-fold within a few
 #: output rows, and a field carried over that by scaling is far off
 RIM_RESOLVE_FORCE_CHANGE = 0.1
+#: the band solves of the rim rows: every this many rim rows (and whenever the rim force
+#: has moved by RIM_RESOLVE_FORCE_CHANGE); kept at 8 when the sphere's groups grew to 16
+#: rows, which moved the 2-Mc microseparation volume (0.5 mm) by 1.9 %
+RIM_SOLVE_EVERY_ROWS = 8
 #: damping of the placement's Newton step per update (SolvedWear._track)
 TRACK_GAIN = 0.7
 #: the largest move of a placement per update [rad] (0.6°)
 TRACK_MAX_STEP_RAD = 0.01
 #: the smallest step scale an overshooting placement is damped to
 TRACK_MIN_SCALE = 1.0 / 64.0
+
+def solve_groups(loaded: np.ndarray, edge: np.ndarray, every: int) -> dict[int, int]:
+    """Each loaded sphere row's solve row: ``{row: the row whose solved field it reads}``.
+
+    The loaded rows off the rim edge are cut into runs of consecutive rows (a rim episode
+    ends a run: the head bears elsewhere on either side of it), each run into groups of
+    ``every`` rows, and each group reads the field solved at its middle row.  Held from
+    the group's first row instead, a field lags the load by ``every/2`` rows on average,
+    a bias of one sign through each loading and each unloading (the rows' pressure is
+    scaled to their force, its shape is not).
+
+    Parameters
+    ----------
+    loaded, edge : (m,) bool
+        Rows carrying load; rows bearing on the rim edge (the band solver's).
+    every : int
+        Rows per group (>= 1).
+    """
+    owner: dict[int, int] = {}
+    run: list[int] = []
+
+    def close(rows: list[int]) -> None:
+        for start in range(0, len(rows), every):
+            group = rows[start:start + every]
+            middle = group[(len(group) - 1) // 2]
+            owner.update((j, middle) for j in group)
+        rows.clear()
+
+    for j in range(len(loaded)):
+        if not loaded[j]:
+            continue
+        if edge[j]:
+            close(run)
+        else:
+            run.append(j)
+    close(run)
+    return owner
+
 
 @dataclass
 class CycleWear:
@@ -441,8 +483,9 @@ class SolvedWear:
 
         # the sphere rows' fields, solved in chains on threads as the rows below read them
         edge = [kin.force_N[j] > MIN_FORCE_N and self.on_edge(kin.centre_m[j]) for j in range(m)]
-        sphere = [j for j in range(m) if kin.force_N[j] > MIN_FORCE_N and not edge[j]]
-        fields = RowFields(self, kin, sphere[::self.solve_every], grids)
+        owner = solve_groups(kin.force_N > MIN_FORCE_N, np.asarray(edge), self.solve_every)
+        fields = RowFields(self, kin, sorted(set(owner.values())), grids)
+        field_of = -1                        # the solve row whose field `solved` holds
         if any(edge):
             self.worn.rest_on(np.asarray(kin.centre_m)[np.asarray(edge)])
         for j in range(m):
@@ -453,7 +496,7 @@ class SolvedWear:
                 # on the rim edge: the band solver, its pressure onto both surfaces' nodes
                 # (the sphere rows before it first, in row order)
                 cup_nodes = flush(pending, solved, cup_nodes)
-                if (rim is None or rim_loaded % self.solve_every == 0
+                if (rim is None or rim_loaded % RIM_SOLVE_EVERY_ROWS == 0
                         or abs(f - rim.force_N) > RIM_RESOLVE_FORCE_CHANGE * rim.force_N):
                     rim = self.solve_rim(kin.centre_m[j], f)
                 rim_loaded += 1
@@ -497,10 +540,11 @@ class SolvedWear:
                 if j == i_peak:
                     e_peak = np.array(rim.touching_centre_m, dtype=float)
                 continue
-            if j in fields:
+            if owner[j] != field_of:
                 cup_nodes = flush(pending, solved, cup_nodes)
                 cup_nodes = -1                   # the cup's node map of the new field
-                grid, sol, e = fields[j]
+                field_of = owner[j]
+                grid, sol, e = fields[field_of]
                 # nodes beyond the loaded cells (plus the interpolation's reach) read p = 0
                 x = grid.centres_m()
                 loaded_r = np.hypot(x[:, None], x[None, :])[sol.pressure_Pa > 0]
@@ -510,9 +554,9 @@ class SolvedWear:
                           cos_min)
                 its.append(sol.iterations)
                 if kin.load_direction is not None:
-                    self._track(kin, j, grid, sol)
-                approach[j] = sol.approach_m
-                radius[j] = math.sqrt(sol.contact_area_m2 / math.pi)
+                    self._track(kin, field_of, grid, sol)
+                approach[field_of] = sol.approach_m
+                radius[field_of] = math.sqrt(sol.contact_area_m2 / math.pi)
             if j == i_peak:
                 e_peak = np.array(solved[2], dtype=float)
             pending.append(j)
