@@ -114,6 +114,20 @@ def test_missing_unit(tmp_path):
     assert "walk.csv: column 2 'flexion' has no unit" in msg and "[deg], [rad]" in msg
 
 
+def test_units_in_a_row_of_their_own(tmp_path):
+    """A spreadsheet export's unit row under a unit-less header is named as such (it was
+    reported as a missing unit, the row itself as a row of gaps); a header that is merely
+    repeated, or a text cell in one column, is not taken for units."""
+    bare = "time,flexion,adduction,rotation,Fx,Fy,Fz"
+    msg = _csv_error(tmp_path, [bare, "s,deg,deg,deg,N,N,N", *GOOD_ROWS])
+    assert "walk.csv: line 3 holds the units ('s', 'deg', 'deg', 'deg', ...)" in msg
+    assert "'time [s]' in the header on line 2 and remove line 3" in msg
+    again = _csv_error(tmp_path, [bare, bare, *GOOD_ROWS])
+    assert "row of their own" not in again and "has no unit" in again
+    text = _csv_error(tmp_path, [bare, "0,10,1,2,0,HS,50", *GOOD_ROWS])
+    assert "row of their own" not in text and "has no unit" in text
+
+
 def test_missing_force_frame(tmp_path):
     msg = _csv_error(tmp_path, [HEADER, *GOOD_ROWS], meta=("# force_fram: pelvis",))
     assert "walk.csv: no '# force_frame:' line" in msg and "'force_fram'" in msg

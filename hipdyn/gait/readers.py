@@ -237,6 +237,7 @@ def read_csv_table(path: str | os.PathLike, what: str = "gait CSV") -> CsvTable:
         raise GaitError(f"{name}: no header line; expected a line such as "
                         f"'time [s],flexion [deg],...,Fz [N]' after the '#' lines ({CSV_DOC})")
     columns = _parse_header(name, header_at, lines[header_at - 1])
+    _refuse_unit_row(name, lines, header_at, columns)
     rows, row_lines, problems = [], [], {}
     for no in range(header_at + 1, len(lines) + 1):
         line = lines[no - 1]
@@ -250,6 +251,38 @@ def read_csv_table(path: str | os.PathLike, what: str = "gait CSV") -> CsvTable:
                         "add one row of numbers per sample")
     return CsvTable(name, meta, columns, np.array(rows, dtype=float),
                     np.array(row_lines, dtype=int), problems)
+
+
+def _refuse_unit_row(name: str, lines: list[str], header_at: int, columns: list[Column]) -> None:
+    """Refuse the units given in a row of their own under the header (as spreadsheet and
+    motion-capture exports write them): the header lacks them, and the row would be read
+    as a row of gaps."""
+    if all(c.unit for c in columns):
+        return
+    for no in range(header_at + 1, len(lines) + 1):
+        stripped = lines[no - 1].strip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        cells = [c.strip() for c in _split(lines[no - 1])]
+        # unit-like: short words, none a number, none repeating its column's name
+        if (len(cells) != len(columns) or not all(0 < len(c) <= 12 for c in cells)
+                or any(_is_number(c) for c in cells)
+                or any(c.casefold() == col.key for c, col in zip(cells, columns, strict=True))):
+            return
+        first = next(c for c in columns if not c.unit)
+        shown = ", ".join(f"'{c}'" for c in cells[:4]) + (", ..." if len(cells) > 4 else "")
+        example = f"{first.header} [{cells[first.index].strip('[]()')}]"
+        raise GaitError(f"{name}: line {no} holds the units ({shown}) in a row of their own; "
+                        "hipdyn reads each column's unit from its header cell: write e.g. "
+                        f"'{example}' in the header on line {header_at} and remove line {no}")
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _split(line: str) -> list[str]:
