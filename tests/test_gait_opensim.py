@@ -266,3 +266,28 @@ def test_left_hip_ground_frame_equals_its_pelvis_frame(tmp_path):
     assert in_pelvis.force_frame == in_ground.force_frame == "pelvis"
     assert np.allclose(in_pelvis.force_N, f_pelvis * [1, 1, -1], rtol=0, atol=1e-6)
     assert np.allclose(in_ground.force_N, in_pelvis.force_N, rtol=0, atol=1e-6)
+
+
+def test_opensim4_states_without_indegrees_read_as_radians(tmp_path):
+    """An OpenSim-4 states file (coordinates as /jointset/.../value, speeds beside them)
+    without inDegrees holds radians, as OpenSim writes its states: the same hip angles as
+    the coordinates file they came from (it was read as degrees, the angles 57x too
+    small, with a warning); with inDegrees=yes the header still wins."""
+    ref = read_opensim_trial(KIN)
+    names = ("hip_flexion_r", "hip_adduction_r", "hip_rotation_r")
+    st = read_storage(KIN)
+    cols = [np.deg2rad(st.data[:, st.index(n)]) for n in names]
+    labels = ["time"]
+    for n in names:
+        labels += [f"/jointset/hip_r/{n}/value", f"/jointset/hip_r/{n}/speed"]
+    rows = "".join("\t".join([f"{t:.6f}"] + [f"{c[i]:.12g}\t0" for c in cols]) + "\n"
+                   for i, t in enumerate(st.time_s))
+    head = f"states\nversion=1\nnRows={len(st.time_s)}\nnColumns={len(labels)}\n"
+    path = tmp_path / "states.sto"
+    path.write_text(head + "endheader\n" + "\t".join(labels) + "\n" + rows)
+    trial = read_opensim_trial(path)
+    assert np.allclose(trial.angles_rad, ref.angles_rad, rtol=0, atol=1e-9)
+    flagged = tmp_path / "flagged.sto"
+    flagged.write_text(head + "inDegrees=yes\nendheader\n" + "\t".join(labels) + "\n" + rows)
+    assert np.allclose(read_opensim_trial(flagged).angles_rad, np.deg2rad(ref.angles_rad),
+                       rtol=0, atol=1e-9)

@@ -136,6 +136,10 @@ class Storage:
                       self.row_lines, bound, unit, advice)
 
 
+#: a column label that is an OpenSim-4 state path of a coordinate's value
+_STATE_PATH = re.compile(r"(^|\s)/\S+/value(\s|$)")
+
+
 def _short_label(label: str) -> str:
     parts = label.strip("/").split("/")
     if label.startswith("/") and len(parts) >= 2 and parts[-1] == "value":
@@ -164,6 +168,11 @@ def read_storage(path: str | os.PathLike) -> Storage:
         raise GaitError(f"{name}: nothing after 'endheader' on line {end + 1}; expected a "
                         "label line starting with 'time' and rows of numbers")
     labels = _parse_labels(name, label_no + 1, lines[label_no])
+    if in_degrees is None and _STATE_PATH.search(lines[label_no]):
+        # an OpenSim-4 states file (coordinates as /jointset/.../value) holds SI values:
+        # OpenSim writes its states in radians whatever the header says, or leaves it out
+        log.info("%s: no inDegrees in the header; OpenSim-4 state values read as radians", name)
+        in_degrees = False
     rows, row_lines = [], []
     for i in range(label_no + 1, len(lines)):
         fields = lines[i].split()
