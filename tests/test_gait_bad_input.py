@@ -155,11 +155,20 @@ def test_rows_beyond_the_period(tmp_path):
     assert "walk.csv: line 7, column 1 'time [s]': t = 0.75 s lies beyond the period 0.6 s" in msg
 
 
-def test_closing_row_must_repeat_first(tmp_path):
-    msg = _csv_error(tmp_path, [HEADER, *GOOD_ROWS, "1.0,10,1,2,0,-520,50"],
+def test_closing_row_must_repeat_first(tmp_path, caplog):
+    """A closing row far off the first row is refused; one slightly off (a 101-point export
+    of a recorded cycle) is dropped with a warning, the first row kept as the start."""
+    msg = _csv_error(tmp_path, [HEADER, *GOOD_ROWS, "1.0,10,1,2,0,-620,50"],
                      meta=("# force_frame: pelvis", "# period_s: 1"))
     assert "walk.csv: line 8: the row at t = period (closing row)" in msg
-    assert "(line 4)" in msg and "column 6 'Fy [N]' differs" in msg
+    assert "(line 4)" in msg and "column 6 'Fy [N]' by 20 % of its range" in msg
+    assert "remove the row or make it equal" in msg
+    path = _csv(tmp_path, [HEADER, *GOOD_ROWS, "1.0,10,1,2,0,-520,50"],
+                meta=("# force_frame: pelvis", "# period_s: 1"))
+    with caplog.at_level(logging.WARNING, logger="hipdyn"):
+        cycle = read_hipdyn_csv(path)
+    assert len(cycle.time_s) == 4 and cycle.force_N[0, 1] == -500.0
+    assert "column 6 'Fy [N]' by 3.3 % of its range; the first row is kept" in caplog.text
 
 
 def test_force_beyond_physical_bound(tmp_path):

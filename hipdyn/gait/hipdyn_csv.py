@@ -13,7 +13,9 @@ The schema (docs/gait_input.md)::
 
 One cycle per file.  Time runs from the first row (its value is the cycle's
 origin) to before ``period_s``; a last row at exactly one period after the
-first, repeating the first row, is accepted as the closing row and dropped.
+first, repeating the first row, is accepted as the closing row and dropped (one off
+by up to a tenth of a channel's range is dropped with a warning, as a 101-point export of a
+recorded cycle ends).
 Without ``# period_s`` the period is that closing row's time, or else the last
 time plus the median step.  Instead of ``time [s|ms]`` a ``cycle [%]`` column
 (0–100, needs ``period_s``) may give the phase.  Angles are hipdyn's flexion,

@@ -443,15 +443,29 @@ def _repeats_first_row(table: CsvTable) -> bool:
     return table.data.shape[0] > 2 and bool(np.allclose(first, last, rtol=1e-9, atol=1e-12))
 
 
+#: a closing row (at one period) may differ from the first row by this share of a channel's
+#: range and is then dropped with a warning: a cycle normalised to 0–100 % and exported at
+#: 101 points ends on a 100 % row that a recording or a mean of strides leaves slightly off
+#: the 0 % one.  Farther off, the row is no closing row of this cycle.
+CLOSING_ROW_SHARE = 0.1
+
+
 def check_closing_row(table: CsvTable, values: np.ndarray, labels: list[Column]) -> None:
-    """A closing row (at one period) must repeat the first row."""
+    """A closing row (at one period) repeats the first row; one slightly off is warned of
+    (the first row stays the cycle's start), one far off is refused."""
     scale = np.maximum(np.ptp(values, axis=0), 1e-12)
     diff = np.abs(values[-1] - values[0]) / scale
     worst = int(np.argmax(diff))
-    if diff[worst] > 1e-6:
-        raise GaitError(f"{table.path}: line {table.row_lines[-1]}: the row at t = period "
-                        f"(closing row) must repeat the first row (line {table.row_lines[0]}) "
-                        f"but {labels[worst].where()} differs; remove the row or make it equal")
+    if diff[worst] <= 1e-6:
+        return
+    where = (f"{table.path}: line {table.row_lines[-1]}: the row at t = period (closing row) "
+             f"differs from the first row (line {table.row_lines[0]}) in "
+             f"{labels[worst].where()} by {100 * diff[worst]:.2g} % of its range")
+    if diff[worst] > CLOSING_ROW_SHARE:
+        raise GaitError(f"{where}; a closing row repeats the first: remove the row or make it "
+                        "equal")
+    log.warning("%s; the first row is kept as the cycle's start and the closing row dropped "
+                "(make them equal to silence this)", where)
 
 
 def angles_from_table(table: CsvTable, required: bool = True) -> np.ndarray | None:
