@@ -167,8 +167,20 @@ def _check_resume_options(args) -> None:
                           "instead (--out NEW, or --force to replace DIR)")
 
 
+def _gait_inputs(args) -> str:
+    """The gait input of a run as the user gave it: its options, or the case file's
+    [gait] (empty for the built-in default)."""
+    given = [f"--{k.replace('_', '-')} {getattr(args, k)}" for k in ("gait", "angles", "forces")
+             if getattr(args, k, None)]
+    if given:
+        return " ".join(given)
+    if getattr(args, "resume", None) is not None:
+        return f"{args.resume}/gait.npz"
+    return f"[gait] of {args.case}" if getattr(args, "case", None) else ""
+
+
 def cmd_run(args) -> int:
-    from hipdyn.errors import ResultsError
+    from hipdyn.errors import IntegrationError, ResultsError
     from hipdyn.params import load_case
     from hipdyn.resultdir import check_out_path
     from hipdyn.results import load_saved_gait
@@ -189,8 +201,16 @@ def cmd_run(args) -> int:
         out = check_out_path(args.out if args.out is not None else DEFAULT_OUT)
         case = _case_from_args(args)
         gait, case = _gait_for_run(args, case)
-    summary = run_case(case, gait, out, progress=_progress(args),
-                       resume=args.resume is not None, force=args.force)
+    try:
+        summary = run_case(case, gait, out, progress=_progress(args),
+                           resume=args.resume is not None, force=args.force)
+    except IntegrationError as exc:
+        # the dynamics' message says what the state did and which input to check; name the
+        # input it came from (a batch of runs over many trials needs to know which failed)
+        given = _gait_inputs(args)
+        if given:
+            exc.args = (f"{str(exc).rstrip('.')} (gait input: {given})", *exc.args[1:])
+        raise
     if not args.quiet:
         from hipdyn.gait.generic import generic_load_warning
 

@@ -127,6 +127,10 @@ HOSTILE = {
     "gait show --gait ''": (lambda t, d, i: ["gait", "show", "--gait", ""], "names no gait"),
     "run --angles ''": (lambda t, d, i: ["run", "--angles", "", "--out", t / "o"], "--angles"),
     "run --out at a file": (lambda t, d, i: ["run", "--out", _touch(t / "f")], "a file of that"),
+    # a failure of the dynamics names the input it came from
+    "run with a load out of the cup": (lambda t, d, i: [
+        "run", "--no-wear", "--cycles", "1", "--gait", _outward_load_csv(t), "--out", t / "o"],
+        "(gait input: --gait "),
     "run --out below a file": (lambda t, d, i: ["run", "--out", _touch(t / "f") / "sub"],
                                "cannot create"),
     "run --out in /proc": (lambda t, d, i: ["run", "--out", "/proc/hipdyn-no/such"],
@@ -319,6 +323,12 @@ def _short_depth(out: Path) -> Path:
         depth = z["depth_m"][:-7]
     _npz_with(out / "wear_cup.npz", depth_m=depth)
     return out
+
+
+def _outward_load_csv(tmp: Path) -> Path:
+    rows = "\n".join(f"{k * 0.05:.2f},0,0,0,0,1000,0" for k in range(20))
+    return _write(tmp / "out.csv", "# force_frame: pelvis\ntime [s],flexion [deg],adduction "
+                  f"[deg],rotation [deg],Fx [N],Fy [N],Fz [N]\n{rows}\n")
 
 
 def _tiny_period_csv(tmp: Path) -> Path:
