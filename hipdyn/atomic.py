@@ -14,6 +14,7 @@ it holds the directory's lock.
 from __future__ import annotations
 
 import contextlib
+import errno
 import hashlib
 import os
 import re
@@ -72,6 +73,12 @@ def atomic_target(path: str | os.PathLike, error: type[HipdynError] = ResultsErr
         os.replace(tmp, target)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
+        if exc.errno in (errno.ENOSPC, errno.EDQUOT):
+            # the old file (if any) is untouched: the temporary took the blocks that ran out
+            raise error(f"{target}: cannot write the file: the disk is full "
+                        f"({exc.strerror or exc}); free disk space and run the command again "
+                        "(a run continues from its last checkpoint with 'hipdyn run --resume "
+                        "DIR')") from None
         raise error(f"{target}: cannot write the file ({exc.strerror or exc})") from None
     except BaseException:
         tmp.unlink(missing_ok=True)

@@ -117,6 +117,24 @@ def test_atomic_writer_unlinks_its_temporary_on_failure(tmp_path):
     assert (tmp_path / ".hidden").is_file()
 
 
+def test_a_full_disk_says_what_to_do_and_keeps_the_old_file(tmp_path):
+    """A write that runs out of disk (ENOSPC, as a checkpoint on a full disk) is one
+    ResultsError saying the disk is full and how to go on; the file it was replacing and the
+    folder are as they were."""
+    import errno
+
+    target = tmp_path / "checkpoint.npz"
+    target.write_bytes(b"old")
+    with pytest.raises(ResultsError) as exc, atomic_target(target) as tmp:
+        tmp.write_bytes(b"partial")
+        raise OSError(errno.ENOSPC, "No space left on device")
+    assert "the disk is full" in str(exc.value) and "--resume" in str(exc.value)
+    assert target.read_bytes() == b"old" and list(tmp_path.iterdir()) == [target]
+    with pytest.raises(ResultsError) as other, atomic_target(target) as tmp:
+        raise OSError(errno.EACCES, "Permission denied")
+    assert "disk is full" not in str(other.value)
+
+
 # ---- one writer at a time ----------------------------------------------------------------
 
 def test_lock_is_exclusive_and_released(tmp_path):
