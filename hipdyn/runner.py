@@ -128,8 +128,10 @@ class CaseRunner:
         else:
             self.dir.open_new(force=self.force)
         st = RunState()
+        started = False
         try:
             st = self._start(resume)
+            started = True
             self.progress.open(st.update)
             while not self.schedule.done(st.mc_done, st.update):
                 self._update(st)
@@ -140,6 +142,10 @@ class CaseRunner:
                                    "nothing to resume")
             return self._finish(st)
         except Exception as exc:
+            if resume and not started:
+                # a resume refused by its checks (a complete run, an edited case.toml, another
+                # mesh) leaves the run's status as it was: a complete run stays complete
+                raise
             hint = low_load_warning(self.gait) if isinstance(exc, DislocationError) else None
             if hint:
                 # a load too small to hold the head (forces in %BW read as newtons): say so

@@ -122,6 +122,11 @@ def test_units_in_a_row_of_their_own(tmp_path):
     msg = _csv_error(tmp_path, [bare, "s,deg,deg,deg,N,N,N", *GOOD_ROWS])
     assert "walk.csv: line 3 holds the units ('s', 'deg', 'deg', 'deg', ...)" in msg
     assert "'time [s]' in the header on line 2 and remove line 3" in msg
+    for units in ("s,deg,deg,deg,N,N,N,", ",deg,deg,deg,N,N,N"):     # trailing comma, blank
+        msg = _csv_error(tmp_path, [bare, units, *GOOD_ROWS])
+        assert "line 3 holds the units" in msg and "remove line 3" in msg, units
+    timed = _csv_error(tmp_path, ["time [s]" + bare[4:], ",deg,deg,deg,N,N,N", *GOOD_ROWS])
+    assert "line 3 holds the units" in timed and "'flexion [deg]'" in timed
     again = _csv_error(tmp_path, [bare, bare, *GOOD_ROWS])
     assert "row of their own" not in again and "has no unit" in again
     text = _csv_error(tmp_path, [bare, "0,10,1,2,0,HS,50", *GOOD_ROWS])
@@ -169,6 +174,18 @@ def test_closing_row_must_repeat_first(tmp_path, caplog):
         cycle = read_hipdyn_csv(path)
     assert len(cycle.time_s) == 4 and cycle.force_N[0, 1] == -500.0
     assert "column 6 'Fy [N]' by 3.3 % of its range; the first row is kept" in caplog.text
+    # without period_s the row cannot be told from a sample: read as one, and said so on a
+    # 0-100 % grid of 11 rows (not on a grid of 10, which no closing row ends)
+    rows = [f"{0.1 * k:.1f},{10 + 5 * np.sin(0.2 * np.pi * k):.4f},1,2,0,"
+            f"{-900 + 400 * np.cos(0.2 * np.pi * k) + (10 if k == 10 else 0):.1f},50"
+            for k in range(11)]
+    for n, said in ((11, True), (10, False)):
+        caplog.clear()
+        path = _csv(tmp_path, [HEADER, *rows[:n]], name=f"e{n}.csv")
+        with caplog.at_level(logging.WARNING, logger="hipdyn"):
+            cycle = read_hipdyn_csv(path)
+        assert len(cycle.time_s) == n
+        assert ("add '# period_s: 1'" in caplog.text) is said, caplog.text
 
 
 def test_force_beyond_physical_bound(tmp_path):

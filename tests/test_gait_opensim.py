@@ -287,6 +287,14 @@ def test_opensim4_states_without_indegrees_read_as_radians(tmp_path):
     path.write_text(head + "endheader\n" + "\t".join(labels) + "\n" + rows)
     trial = read_opensim_trial(path)
     assert np.allclose(trial.angles_rad, ref.angles_rad, rtol=0, atol=1e-9)
+    # a path that is no coordinate's value (an actuator's activation) makes no states file
+    plain = tmp_path / "plain.sto"
+    degrees = "".join("\t".join([f"{t:.6f}"] + [f"{np.rad2deg(c[i]):.12g}" for c in cols]
+                                 + ["0.5"]) + "\n" for i, t in enumerate(st.time_s))
+    plain.write_text(f"coordinates\nversion=1\nnRows={len(st.time_s)}\nnColumns=5\n"
+                     "endheader\ntime\t" + "\t".join(names)
+                     + "\t/forceset/soleus_r/activation\n" + degrees)
+    assert np.allclose(read_opensim_trial(plain).angles_rad, ref.angles_rad, rtol=0, atol=1e-9)
     flagged = tmp_path / "flagged.sto"
     flagged.write_text(head + "inDegrees=yes\nendheader\n" + "\t".join(labels) + "\n" + rows)
     assert np.allclose(read_opensim_trial(flagged).angles_rad, np.deg2rad(ref.angles_rad),

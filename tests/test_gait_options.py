@@ -215,3 +215,14 @@ def test_case_body_mass_scales_the_generic_load_and_the_command_line_wins(tmp_pa
     iso, recorded = gait_for_run(argparse.Namespace(case=None, body_mass=None),
                                  case_from_dict({"gait": {"body_mass_kg": 0}}))
     assert iso.body_mass_kg is None and recorded.gait.body_mass_kg == 0.0
+    # what the run records is the mass it used: --body-mass over the case's, on the case
+    # file's gait and on a command-line gait alike
+    _, recorded = gait_for_run(argparse.Namespace(case=str(path), body_mass=60.0), case)
+    assert recorded.gait.body_mass_kg == pytest.approx(60.0, rel=1e-12, abs=0)
+    args = gait_cli_args("--gait", SUBJECT_CSV, "--body-mass", "90")
+    args.case = None
+    cli, recorded = gait_for_run(args, case_from_dict({"gait": {"body_mass_kg": 80}}))
+    assert cli.body_mass_kg == pytest.approx(90.0, rel=1e-12, abs=0)
+    assert recorded.gait.body_mass_kg == pytest.approx(90.0, rel=1e-12, abs=0)
+    with pytest.raises(GaitError, match=r"^--body-mass -5"):
+        gait_for_run(argparse.Namespace(case=str(path), body_mass=-5.0), case)

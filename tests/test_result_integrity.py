@@ -117,6 +117,20 @@ def test_atomic_writer_unlinks_its_temporary_on_failure(tmp_path):
     assert (tmp_path / ".hidden").is_file()
 
 
+def test_a_refused_resume_leaves_the_runs_status_as_it_was(tmp_path, small_result_dir,
+                                                         small_case, iso_gait):
+    """Resuming a complete run is refused, and the run stays complete: the refusal used to
+    mark it failed at update 0, and a second --resume then ran it all again."""
+    out = tmp_path / "r"
+    shutil.copytree(small_result_dir, out)
+    before = (out / "status.json").read_bytes()
+    with pytest.raises(ResultsError, match="complete"):
+        run_case(small_case, iso_gait, out, resume=True)
+    assert (out / "status.json").read_bytes() == before
+    assert read_state(out)["state"] == "complete"
+    load_results(out)                              # still reads as a whole run
+
+
 def test_a_full_disk_says_what_to_do_and_keeps_the_old_file(tmp_path):
     """A write that runs out of disk (ENOSPC, as a checkpoint on a full disk) is one
     ResultsError saying the disk is full and how to go on; the file it was replacing and the

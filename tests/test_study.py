@@ -569,3 +569,32 @@ def test_degenerate_distributions_are_refused():
         Uniform(1.0, 1.0)
     with pytest.raises(CaseError, match="the truncated normal is empty"):
         TruncNormal(0.0, 1.0, 40.0, 41.0)
+
+
+def test_a_samples_gait_carries_the_samples_mass(tmp_path):
+    """patient.body_mass_kg: the sample's gait is the base load scaled from the reference
+    mass to the sample's, labelled with the sample's mass even when the base case gives its
+    own gait.body_mass_kg (which relabelled the scaled load, so %BW figures were reported
+    for the base patient)."""
+    from types import SimpleNamespace
+
+    from hipdyn.gait import iso14242_1
+    from hipdyn.gait.options import gait_for_case
+    from hipdyn.params import case_from_dict
+    from hipdyn.study.run import _with_patient
+    from hipdyn.study.spec import BODY_MASS_KEY
+
+    class Writer:
+        def write_text(self, rel, text):
+            path = tmp_path / rel
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text)
+
+    base = case_from_dict({"gait": {"body_mass_kg": 80.0}})
+    sample = SimpleNamespace(case=base, values={BODY_MASS_KEY: 95.0}, key="k")
+    case = _with_patient(sample, SimpleNamespace(reference_body_mass_kg=78.9), tmp_path,
+                         Writer())
+    gait = gait_for_case(case)
+    assert gait.body_mass_kg == pytest.approx(95.0, rel=1e-12, abs=0)
+    assert gait.peak_force_N() == pytest.approx(iso14242_1().peak_force_N() * 95.0 / 78.9,
+                                                rel=1e-6, abs=0)

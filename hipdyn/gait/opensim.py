@@ -297,7 +297,9 @@ def _angle_columns(st: Storage, names: tuple[str, ...], what: str) -> np.ndarray
     if degrees:
         warn_if_radian_like(raw, f"{st.path}: {', '.join(names)}")
     out = np.deg2rad(raw) if degrees else raw
-    advice = ("the header says inDegrees=no; if these are degrees, set inDegrees=yes"
+    said = "the header says inDegrees=no" if "indegrees" in st.header else (
+        "an OpenSim-4 states file without inDegrees is read as radians")
+    advice = (f"{said}; if these are degrees, set inDegrees=yes"
               if not degrees else "check the column and the file")
     for k, j in enumerate(idx):
         st.check_bound(j, out[:, k], MAX_ABS_ANGLE_RAD, "rad", advice)

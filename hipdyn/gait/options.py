@@ -176,9 +176,7 @@ def prepare_gait(args, *, allow_angles_only: bool = False) -> PreparedGait:
     side, window = getattr(args, "side", None), getattr(args, "window", None)
     grf, stride = getattr(args, "grf", None), getattr(args, "stride", None)
     grf_col = getattr(args, "grf_column", None)
-    mass = getattr(args, "body_mass", None)
-    if mass is not None and not (math.isfinite(mass) and 0 < mass < 1000):
-        raise GaitError(f"--body-mass {mass:g}: expected the patient's mass in kg, e.g. 72.6")
+    mass = checked_cli_mass(getattr(args, "body_mass", None))
     if gait is not None and not str(gait).strip():
         # an empty name must not fall back to the built-in cycle (as [gait] name = "")
         raise GaitError(f"--gait '': names no gait; give a built-in name ({', '.join(BUILTIN)})"
@@ -450,8 +448,15 @@ def gait_for_run(args: argparse.Namespace, case) -> tuple[GaitCycle, object]:
 def run_body_mass(args: argparse.Namespace, case) -> float | None:
     """The patient's mass of a run [kg]: ``--body-mass``, else the case's
     (:func:`case_body_mass`)."""
-    cli = getattr(args, "body_mass", None)
+    cli = checked_cli_mass(getattr(args, "body_mass", None))
     return cli if cli is not None else case_body_mass(case.gait, getattr(args, "case", None))
+
+
+def checked_cli_mass(mass: float | None) -> float | None:
+    """``--body-mass`` as given, refused by its option name unless a plausible mass."""
+    if mass is not None and not (math.isfinite(mass) and 0 < mass < 1000):
+        raise GaitError(f"--body-mass {mass:g}: expected the patient's mass in kg, e.g. 72.6")
+    return mass
 
 
 def case_body_mass(gait_section, where: str | None = None) -> float | None:

@@ -264,13 +264,19 @@ def _refuse_unit_row(name: str, lines: list[str], header_at: int, columns: list[
         if not stripped or stripped.startswith("#"):
             continue
         cells = [c.strip() for c in _split(lines[no - 1])]
-        # unit-like: short words, none a number, none repeating its column's name
-        if (len(cells) != len(columns) or not all(0 < len(c) <= 12 for c in cells)
-                or any(_is_number(c) for c in cells)
+        if len(cells) == len(columns) + 1 and not cells[-1]:
+            cells = cells[:-1]              # a trailing comma, as the data rows may have
+        given = [c for c in cells if c]
+        # unit-like: short words (a cell may be blank, under a column without a unit or
+        # whose unit the header gives), none a number, none repeating its column's name
+        if (len(cells) != len(columns) or len(given) * 2 < len(cells)
+                or not all(len(c) <= 12 for c in given) or any(_is_number(c) for c in given)
                 or any(c.casefold() == col.key for c, col in zip(cells, columns, strict=True))):
             return
-        first = next(c for c in columns if not c.unit)
-        shown = ", ".join(f"'{c}'" for c in cells[:4]) + (", ..." if len(cells) > 4 else "")
+        first = next((c for c in columns if not c.unit and cells[c.index]), None)
+        if first is None:
+            return
+        shown = ", ".join(f"'{c}'" for c in given[:4]) + (", ..." if len(given) > 4 else "")
         example = f"{first.header} [{cells[first.index].strip('[]()')}]"
         raise GaitError(f"{name}: line {no} holds the units ({shown}) in a row of their own; "
                         "hipdyn reads each column's unit from its header cell: write e.g. "
@@ -422,6 +428,8 @@ def time_axis(table: CsvTable, period_s: float | None) -> tuple[np.ndarray, floa
     if period_s is None:
         closing = _repeats_first_row(table)
         period_s = float(t[-1]) if closing else float(t[-1] + median)
+        if not closing:
+            _warn_possible_closing_row(table, step, float(t[-1]))
         return t, period_s, closing
     beyond = np.flatnonzero(t > period_s + tol)
     if beyond.size:
@@ -434,6 +442,32 @@ def time_axis(table: CsvTable, period_s: float | None) -> tuple[np.ndarray, floa
                         f"{table.row_lines[-1]}), far short of the period {period_s:g} s; the "
                         "file must cover the whole cycle (add rows or correct '# period_s')")
     return t, float(period_s), bool(abs(t[-1] - period_s) <= tol)
+
+
+def _warn_possible_closing_row(table: CsvTable, step: np.ndarray, span_s: float) -> None:
+    """Without a period, a last row near the first on a grid of 10k + 1 even steps is
+    likely a 0–100 % export's closing row, read here as one more sample (the period one step
+    long): say so, and how to have it read as the closing row."""
+    n = table.data.shape[0]
+    if (n - 1) % 10 or np.ptp(step) > 1e-6 * float(np.median(step)):
+        return
+    shares = []
+    for group in (ANGLE_NAMES, FORCE_COLUMNS):
+        cols = [c.index for c in table.columns if c.key in group
+                and c.index not in table.problems]
+        if not cols:
+            continue
+        data = table.data[:, cols]
+        # a channel that barely moves (a constant Fz) is measured against its group's range
+        span = np.ptp(data, axis=0)
+        scale = np.maximum(span, max(0.1 * float(span.max()), 1e-12))
+        shares.extend(np.abs(data[-1] - data[0]) / scale)
+    if shares and max(shares) <= CLOSING_ROW_SHARE:
+        log.warning("%s: the last row (line %d) is close to the first and the %d rows are "
+                    "evenly spaced, as a 0-100 %% export ends; it is read as one more sample "
+                    "(period %.6g s). If it is the closing row, add '# period_s: %.6g'",
+                    table.path, table.row_lines[-1], n, span_s + float(np.median(step)),
+                    span_s)
 
 
 def _repeats_first_row(table: CsvTable) -> bool:

@@ -243,7 +243,9 @@ def _with_patient(sample: Sample, study: Study, out: Path, writer: ResultDir):
         scaled, angle_unit="rad", exact=True, where=str(path),
         comment=f"{gait.name} scaled to a {mass:.6g} kg patient (reference "
                 f"{study.reference_body_mass_kg:g} kg) by hipdyn study"))
-    return case.replace(gait={"name": f"{gait.name}@{mass:.4g}kg", "file": str(path)})
+    # the sample's own mass (a base case's gait.body_mass_kg would relabel the scaled load)
+    return case.replace(gait={"name": f"{gait.name}@{mass:.4g}kg", "file": str(path),
+                              "body_mass_kg": mass})
 
 
 # ---- the study directory ---------------------------------------------------------------

@@ -90,11 +90,23 @@ TRACK_MAX_STEP_RAD = 0.01
 #: the smallest step scale an overshooting placement is damped to
 TRACK_MIN_SCALE = 1.0 / 64.0
 
+def _at_peak(values: np.ndarray, i_peak: int, owner: dict[int, int]) -> float:
+    """A per-solve figure (contact radius, approach) at the peak-force row: its group's
+    solve's (which may lie after the peak), else the last one before the peak (a rim row's
+    approach is its own)."""
+    j = owner.get(i_peak, i_peak)
+    if values[j] != 0:
+        return float(values[j])
+    before = values[:i_peak + 1][values[:i_peak + 1] != 0]
+    return float(before[-1]) if before.size else 0.0
+
+
 def solve_groups(loaded: np.ndarray, edge: np.ndarray, every: int) -> dict[int, int]:
     """Each loaded sphere row's solve row: ``{row: the row whose solved field it reads}``.
 
-    The loaded rows off the rim edge are cut into runs of consecutive rows (a rim episode
-    ends a run: the head bears elsewhere on either side of it), each run into groups of
+    The loaded rows off the rim edge are cut into runs of consecutive rows (a rim episode or
+    an unloaded row ends a run: the head bears elsewhere, or in another phase of the
+    cycle, on either side of it), each run into groups of
     ``every`` rows, and each group reads the field solved at its middle row.  Held from
     the group's first row instead, a field lags the load by ``every/2`` rows on average,
     a bias of one sign through each loading and each unloading (the rows' pressure is
@@ -118,9 +130,7 @@ def solve_groups(loaded: np.ndarray, edge: np.ndarray, every: int) -> dict[int, 
         rows.clear()
 
     for j in range(len(loaded)):
-        if not loaded[j]:
-            continue
-        if edge[j]:
+        if edge[j] or not loaded[j]:
             close(run)
         else:
             run.append(j)
@@ -550,7 +560,10 @@ class SolvedWear:
                 loaded_r = np.hypot(x[:, None], x[None, :])[sol.pressure_Pa > 0]
                 support = float(loaded_r.max(initial=0.0)) + 2.0 * grid.dx_m
                 cos_min = support_cos(support, g.cup_radius_m)
-                solved = (grid, np.ascontiguousarray(sol.pressure_Pa / max(f, 1e-300)), e,
+                # per newton of the force it was solved at (the middle row's): each row of
+                # the group scales it to its own force
+                solved = (grid, np.ascontiguousarray(
+                    sol.pressure_Pa / max(float(kin.force_N[field_of]), 1e-300)), e,
                           cos_min)
                 its.append(sol.iterations)
                 if kin.load_direction is not None:
@@ -597,10 +610,8 @@ class SolvedWear:
             "solve_ms_per_call": (self.solve_seconds - seconds0) / max(n_solves, 1) * 1e3,
             "mean_iterations": float(np.mean(its)) if its else 0.0,
             "peak_pressure_Pa": float(peak_p.max(initial=0.0)),
-            "contact_radius_at_peak_m": float(radius[:i_peak + 1][radius[:i_peak + 1] > 0][-1])
-            if np.any(radius[:i_peak + 1] > 0) else 0.0,
-            "approach_at_peak_m": float(approach[:i_peak + 1][approach[:i_peak + 1] != 0][-1])
-            if np.any(approach[:i_peak + 1] != 0) else 0.0,
+            "contact_radius_at_peak_m": _at_peak(radius, i_peak, owner),
+            "approach_at_peak_m": _at_peak(approach, i_peak, owner),
             "grid_half_width_m": self.half_width,
             "centre_at_peak_m": e_peak,
             "max_node_sliding_m": float(max(sl_cup.max(initial=0), sl_head.max(initial=0))),
