@@ -182,7 +182,7 @@ def _gait_inputs(args) -> str:
 def cmd_run(args) -> int:
     from hipdyn.errors import IntegrationError, ResultsError
     from hipdyn.params import load_case
-    from hipdyn.resultdir import check_out_path
+    from hipdyn.resultdir import check_out_path, refuse_collection
     from hipdyn.results import load_saved_gait
     from hipdyn.runner import run_case
 
@@ -199,6 +199,7 @@ def cmd_run(args) -> int:
         return _run_protocol(args)
     else:
         out = check_out_path(args.out if args.out is not None else DEFAULT_OUT)
+        refuse_collection(out)
         case = _case_from_args(args)
         gait, case = _gait_for_run(args, case)
     try:

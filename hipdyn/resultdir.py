@@ -55,6 +55,7 @@ from hipdyn.errors import HipdynError, ResultsError
 from hipdyn.results import (
     CASE_FILE,
     CHECKPOINT_FILE,
+    COLLECTION_MARKS,
     GAIT_CSV_FILE,
     GAIT_NPZ_FILE,
     HISTORY_FILE,
@@ -252,6 +253,27 @@ def refuse_run_folder(folder: Path, what: str) -> None:
         if (Path(folder) / rel).exists():
             raise ResultsError(f"{folder}: holds a hipdyn run ({rel}), not {what}; choose "
                                "another --out")
+
+
+def refuse_collection(path: Path, option: str = "--out") -> None:
+    """Refuse a new run's folder inside a sweep's, a study's or validate's folder (one with
+    hipdyn's manifest and the collection's table): its runs are that command's own, and
+    one run more would sit beside them unlisted.  The commands place their own runs there
+    without this check.
+
+    Raises
+    ------
+    ResultsError
+        One line naming both folders.
+    """
+    for folder in Path(path).resolve().parents:
+        if not (folder / MANIFEST_FILE).is_file():
+            continue
+        kind = next((what for name, what in COLLECTION_MARKS.items()
+                     if (folder / name).is_file()), None)
+        if kind is not None:
+            raise ResultsError(f"{option} {path}: inside {kind} folder ({folder}), whose runs "
+                               f"are its own; choose an {option} outside it")
 
 
 def refuse_nesting(path: Path, option: str = "--out") -> None:

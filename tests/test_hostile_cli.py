@@ -127,6 +127,8 @@ HOSTILE = {
     "gait show --gait ''": (lambda t, d, i: ["gait", "show", "--gait", ""], "names no gait"),
     "run --angles ''": (lambda t, d, i: ["run", "--angles", "", "--out", t / "o"], "--angles"),
     "run --out at a file": (lambda t, d, i: ["run", "--out", _touch(t / "f")], "a file of that"),
+    "run --out inside a sweep's folder": (lambda t, d, i: [
+        "run", "--no-wear", "--out", _sweep_folder(t) / "extra"], "inside a sweep's folder"),
     # a failure of the dynamics names the input it came from
     "run with a load out of the cup": (lambda t, d, i: [
         "run", "--no-wear", "--cycles", "1", "--gait", _outward_load_csv(t), "--out", t / "o"],
@@ -323,6 +325,14 @@ def _short_depth(out: Path) -> Path:
         depth = z["depth_m"][:-7]
     _npz_with(out / "wear_cup.npz", depth_m=depth)
     return out
+
+
+def _sweep_folder(tmp: Path) -> Path:
+    """A finished sweep's folder as hipdyn leaves it: its manifest and its table."""
+    folder = _mkdir(tmp / "sweep")
+    _write(folder / ".hipdyn-manifest.json", '{"files": {}}')
+    _write(folder / "sweep.csv", "case,volumetric_wear_total_mm3_per_Mc\n")
+    return folder
 
 
 def _outward_load_csv(tmp: Path) -> Path:
