@@ -256,8 +256,9 @@ def refuse_run_folder(folder: Path, what: str) -> None:
 
 
 def refuse_collection(path: Path, option: str = "--out") -> None:
-    """Refuse a new run's folder inside a sweep's, a study's or validate's folder (one with
-    hipdyn's manifest and the collection's table): its runs are that command's own, and
+    """Refuse a new run's folder inside a sweep's, a study's or validate's folder (a study's
+    or validate's: hipdyn's manifest and its table; a sweep's: its sweep.toml and cases
+    folder, while it runs too): its runs are that command's own, and
     one run more would sit beside them unlisted.  The commands place their own runs there
     without this check.
 
@@ -267,10 +268,14 @@ def refuse_collection(path: Path, option: str = "--out") -> None:
         One line naming both folders.
     """
     for folder in Path(path).resolve().parents:
-        if not (folder / MANIFEST_FILE).is_file():
-            continue
-        kind = next((what for name, what in COLLECTION_MARKS.items()
-                     if (folder / name).is_file()), None)
+        kind = None
+        if (folder / MANIFEST_FILE).is_file():
+            kind = next((what for name, what in COLLECTION_MARKS.items()
+                         if (folder / name).is_file()), None)
+        if kind is None and (folder / "sweep.toml").is_file() and (folder / "cases").is_dir():
+            # a sweep keeps no manifest at its root: its spec and its cases' folder mark it,
+            # from its start (its table comes at the end)
+            kind = "a sweep's"
         if kind is not None:
             raise ResultsError(f"{option} {path}: inside {kind} folder ({folder}), whose runs "
                                f"are its own; choose an {option} outside it")

@@ -129,6 +129,9 @@ HOSTILE = {
     "run --out at a file": (lambda t, d, i: ["run", "--out", _touch(t / "f")], "a file of that"),
     "run --out inside a sweep's folder": (lambda t, d, i: [
         "run", "--no-wear", "--out", _sweep_folder(t) / "extra"], "inside a sweep's folder"),
+    "run --out inside a study's folder": (lambda t, d, i: [
+        "run", "--no-wear", "--out", _study_folder(t) / "cases" / "x"],
+        "inside a population study's folder"),
     # a failure of the dynamics names the input it came from
     "run with a load out of the cup": (lambda t, d, i: [
         "run", "--no-wear", "--cycles", "1", "--gait", _outward_load_csv(t), "--out", t / "o"],
@@ -328,10 +331,18 @@ def _short_depth(out: Path) -> Path:
 
 
 def _sweep_folder(tmp: Path) -> Path:
-    """A finished sweep's folder as hipdyn leaves it: its manifest and its table."""
+    """A sweep's folder as hipdyn writes it from its start (no manifest at its root)."""
     folder = _mkdir(tmp / "sweep")
+    _write(folder / "sweep.toml", '[sweep]\n"friction.law" = ["none"]\n')
+    _mkdir(folder / "cases")
+    return folder
+
+
+def _study_folder(tmp: Path) -> Path:
+    """A finished study's folder: its manifest and its table."""
+    folder = _mkdir(tmp / "study")
     _write(folder / ".hipdyn-manifest.json", '{"files": {}}')
-    _write(folder / "sweep.csv", "case,volumetric_wear_total_mm3_per_Mc\n")
+    _write(folder / "study.csv", "sample,volumetric_wear_total_mm3_per_Mc\n")
     return folder
 
 
