@@ -226,7 +226,7 @@ class Wear:
     contact_grid_cells: int = 48
     #: solve the pressure once per group of n consecutive loaded output rows (off the rim),
     #: at the group's middle row; the group's rows read that field scaled to their own force
-    #: (hipdyn.wear.solved.solve_groups; docs/worn_contact.md, section 2)
+    #: (hipdyn.wear.solve_chains.solve_groups; docs/worn_contact.md, section 2)
     solve_every_rows: int = 12
     #: "material" (relative surface velocity, the wear) or "contact-point" (the travel of
     #: the geometric contact point; reported beside, hipdyn.tribology)

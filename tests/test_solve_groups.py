@@ -1,10 +1,10 @@
-"""Which solved field each loaded row of a measured cycle reads (wear.solved.solve_groups)."""
+"""Which solved field each loaded row of a measured cycle reads (wear.solve_chains.solve_groups)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from hipdyn.wear.solved import solve_groups
+from hipdyn.wear.solve_chains import solve_groups
 
 
 def _rows(n: int, unloaded=(), edge=()):

@@ -32,9 +32,9 @@ from pathlib import Path
 
 from hipdyn.errors import GaitError
 from hipdyn.gait.cycle import FORCE_FRAMES, GaitCycle
+from hipdyn.gait.cycle_table import cycle_from_table
 from hipdyn.gait.readers import (
     angles_from_table,
-    cycle_from_table,
     forces_from_table,
     read_csv_table,
     resolve_body_mass,

@@ -1,7 +1,7 @@
 """The worn-gap solves of a measured cycle, in chains that run side by side on threads.
 
 A cycle's solves (the middle rows of its solve groups,
-:func:`hipdyn.wear.solved.solve_groups`) depend on each other only through the warm start:
+:func:`solve_groups`) depend on each other only through the warm start:
 each starts from the previous solve's pressure and head centre, and the grid a solve grew
 to carries on.  The solved field does not depend on where the iteration started, to the
 solver's tolerance.  So the solve rows are cut into
@@ -32,6 +32,53 @@ from hipdyn.threads import solve_threads
 #: cycle (of ~84 on the default run), and halve the solves' wall time on two cores
 CYCLE_CHAINS = 2
 
+
+def at_peak(values: np.ndarray, i_peak: int, owner: dict[int, int]) -> float:
+    """A per-solve figure (contact radius, approach) at the peak-force row: its group's
+    solve's (which may lie after the peak), else the last one before the peak (a rim row's
+    approach is its own)."""
+    j = owner.get(i_peak, i_peak)
+    if values[j] != 0:
+        return float(values[j])
+    before = values[:i_peak + 1][values[:i_peak + 1] != 0]
+    return float(before[-1]) if before.size else 0.0
+
+
+def solve_groups(loaded: np.ndarray, edge: np.ndarray, every: int) -> dict[int, int]:
+    """Each loaded sphere row's solve row: ``{row: the row whose solved field it reads}``.
+
+    The loaded rows off the rim edge are cut into runs of consecutive rows (a rim episode or
+    an unloaded row ends a run: the head bears elsewhere, or in another phase of the
+    cycle, on either side of it), each run into groups of
+    ``every`` rows, and each group reads the field solved at its middle row.  Held from
+    the group's first row instead, a field lags the load by ``every/2`` rows on average,
+    a bias of one sign through each loading and each unloading (the rows' pressure is
+    scaled to their force, its shape is not).
+
+    Parameters
+    ----------
+    loaded, edge : (m,) bool
+        Rows carrying load; rows bearing on the rim edge (the band solver's).
+    every : int
+        Rows per group (>= 1).
+    """
+    owner: dict[int, int] = {}
+    run: list[int] = []
+
+    def close(rows: list[int]) -> None:
+        for start in range(0, len(rows), every):
+            group = rows[start:start + every]
+            middle = group[(len(group) - 1) // 2]
+            owner.update((j, middle) for j in group)
+        rows.clear()
+
+    for j in range(len(loaded)):
+        if edge[j] or not loaded[j]:
+            close(run)
+        else:
+            run.append(j)
+    close(run)
+    return owner
 
 def solver_copy(solver, tol: float | None = None):
     """A fresh copy of ``solver`` on its grid: its own half-space solver, no warm start,

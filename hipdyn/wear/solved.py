@@ -55,7 +55,7 @@ from hipdyn.wear.kinematics import (  # noqa: F401  (re-exported: callers read t
     write_solved_contact,
 )
 from hipdyn.wear.laws import WEAR_LAWS, Transition, cross_shear_ratio
-from hipdyn.wear.solve_chains import RowFields
+from hipdyn.wear.solve_chains import RowFields, at_peak, solve_groups
 from hipdyn.wear.stability import node_spacing_m
 from hipdyn.wear.stripe_band import cycle_moments, rim_cross_shear
 from hipdyn.wear.surface import WornSurface
@@ -89,54 +89,6 @@ TRACK_GAIN = 0.7
 TRACK_MAX_STEP_RAD = 0.01
 #: the smallest step scale an overshooting placement is damped to
 TRACK_MIN_SCALE = 1.0 / 64.0
-
-def _at_peak(values: np.ndarray, i_peak: int, owner: dict[int, int]) -> float:
-    """A per-solve figure (contact radius, approach) at the peak-force row: its group's
-    solve's (which may lie after the peak), else the last one before the peak (a rim row's
-    approach is its own)."""
-    j = owner.get(i_peak, i_peak)
-    if values[j] != 0:
-        return float(values[j])
-    before = values[:i_peak + 1][values[:i_peak + 1] != 0]
-    return float(before[-1]) if before.size else 0.0
-
-
-def solve_groups(loaded: np.ndarray, edge: np.ndarray, every: int) -> dict[int, int]:
-    """Each loaded sphere row's solve row: ``{row: the row whose solved field it reads}``.
-
-    The loaded rows off the rim edge are cut into runs of consecutive rows (a rim episode or
-    an unloaded row ends a run: the head bears elsewhere, or in another phase of the
-    cycle, on either side of it), each run into groups of
-    ``every`` rows, and each group reads the field solved at its middle row.  Held from
-    the group's first row instead, a field lags the load by ``every/2`` rows on average,
-    a bias of one sign through each loading and each unloading (the rows' pressure is
-    scaled to their force, its shape is not).
-
-    Parameters
-    ----------
-    loaded, edge : (m,) bool
-        Rows carrying load; rows bearing on the rim edge (the band solver's).
-    every : int
-        Rows per group (>= 1).
-    """
-    owner: dict[int, int] = {}
-    run: list[int] = []
-
-    def close(rows: list[int]) -> None:
-        for start in range(0, len(rows), every):
-            group = rows[start:start + every]
-            middle = group[(len(group) - 1) // 2]
-            owner.update((j, middle) for j in group)
-        rows.clear()
-
-    for j in range(len(loaded)):
-        if edge[j] or not loaded[j]:
-            close(run)
-        else:
-            run.append(j)
-    close(run)
-    return owner
-
 
 @dataclass
 class CycleWear:
@@ -610,8 +562,8 @@ class SolvedWear:
             "solve_ms_per_call": (self.solve_seconds - seconds0) / max(n_solves, 1) * 1e3,
             "mean_iterations": float(np.mean(its)) if its else 0.0,
             "peak_pressure_Pa": float(peak_p.max(initial=0.0)),
-            "contact_radius_at_peak_m": _at_peak(radius, i_peak, owner),
-            "approach_at_peak_m": _at_peak(approach, i_peak, owner),
+            "contact_radius_at_peak_m": at_peak(radius, i_peak, owner),
+            "approach_at_peak_m": at_peak(approach, i_peak, owner),
             "grid_half_width_m": self.half_width,
             "centre_at_peak_m": e_peak,
             "max_node_sliding_m": float(max(sl_cup.max(initial=0), sl_head.max(initial=0))),
