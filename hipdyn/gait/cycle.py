@@ -249,6 +249,11 @@ class GaitCycle:
 # -- body weight --------------------------------------------------------------------
 
 
+def plausible_body_mass(body_mass_kg: float) -> bool:
+    """Whether a number [kg] can be a patient's body mass (finite, above 0, below a tonne)."""
+    return math.isfinite(body_mass_kg) and 0.0 < body_mass_kg < 1000.0
+
+
 def body_weight_N(body_mass_kg: float, where: str = "gait") -> float:
     """Body weight m·g [N] of a body mass [kg], with standard gravity.
 
@@ -256,7 +261,7 @@ def body_weight_N(body_mass_kg: float, where: str = "gait") -> float:
     finite number.
     """
     mass = float(body_mass_kg)
-    if not (math.isfinite(mass) and 0.0 < mass < 1000.0):
+    if not plausible_body_mass(mass):
         raise GaitError(f"{where}: body mass {body_mass_kg!r} kg is not a plausible mass; "
                         "give the patient's mass in kg (e.g. 72.6)")
     return mass * STANDARD_GRAVITY_M_PER_S2

@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from hipdyn.errors import GaitError
-from hipdyn.gait.cycle import GaitCycle, GaitTrial
+from hipdyn.gait.cycle import GaitCycle, GaitTrial, plausible_body_mass
 from hipdyn.gait.generic import (
     GENERIC_FORCES,
     PEAK_BODY_WEIGHTS,
@@ -454,7 +454,7 @@ def run_body_mass(args: argparse.Namespace, case) -> float | None:
 
 def checked_cli_mass(mass: float | None) -> float | None:
     """``--body-mass`` as given, refused by its option name unless a plausible mass."""
-    if mass is not None and not (math.isfinite(mass) and 0 < mass < 1000):
+    if mass is not None and not plausible_body_mass(mass):
         raise GaitError(f"--body-mass {mass:g}: expected the patient's mass in kg, e.g. 72.6")
     return mass
 
@@ -470,7 +470,7 @@ def case_body_mass(gait_section, where: str | None = None) -> float | None:
     value = float(getattr(gait_section, "body_mass_kg", 0.0))
     if value == 0.0:
         return None
-    if not (math.isfinite(value) and 0.0 < value < 1000.0):
+    if not plausible_body_mass(value):
         raise GaitError(f"{str(where) + ' [gait]: ' if where else ''}gait.body_mass_kg = "
                         f"{value:g}: expected the patient's mass in kg, e.g. 72.6 (0: not "
                         "given)")

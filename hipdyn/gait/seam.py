@@ -257,4 +257,3 @@ def period_problem(name: str, period_s: float) -> str | None:
     return (f"gait '{name}': a cycle of {period_s:g} s; gait cycles last {lo:g}–{hi:g} s "
             "(walking ~1 s): check the unit of the time column (ms read as s?) or the period "
             "given")
-
